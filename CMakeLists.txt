@@ -1,0 +1,33 @@
+cmake_minimum_required(VERSION 3.10)
+project(surgsync)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+add_compile_options(-Wall -Wextra)
+
+find_package(catkin REQUIRED COMPONENTS
+  roscpp rospy std_msgs std_srvs sensor_msgs geometry_msgs message_filters cv_bridge)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs videoio)
+find_package(Threads REQUIRED)
+
+catkin_python_setup()
+
+catkin_package(
+  INCLUDE_DIRS include
+  CATKIN_DEPENDS roscpp std_msgs std_srvs sensor_msgs geometry_msgs cv_bridge)
+
+include_directories(include ${catkin_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS})
+
+# One file per component, so that each part's targets and tests sit beside each other.
+# SURGSYNC_COMPONENTS lets a developer build one part alone (e.g. -DSURGSYNC_COMPONENTS=sim).
+set(SURGSYNC_COMPONENTS "sim;recorder_common;online_recorder;raw_logger" CACHE STRING
+  "C++ components to build")
+foreach(component ${SURGSYNC_COMPONENTS})
+  include(cmake/${component}.cmake)
+endforeach()
+include(cmake/python_nodes.cmake)
+
+install(DIRECTORY launch config DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})

@@ -1,0 +1,1 @@
+# online_recorder targets and tests (see docs/architecture.md)

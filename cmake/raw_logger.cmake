@@ -1,0 +1,1 @@
+# raw_logger targets and tests (see docs/architecture.md)

@@ -1,0 +1,1 @@
+# recorder_common targets and tests (see docs/architecture.md)

@@ -1,0 +1,1 @@
+# sim targets and tests (see docs/architecture.md)

@@ -1,0 +1,34 @@
+<?xml version="1.0"?>
+<package format="2">
+  <name>surgsync</name>
+  <version>0.1.0</version>
+  <description>
+    Time-synchronized multi-modal data recording for the da Vinci Research Kit (dVRK):
+    online-matching recorder, offline raw logger with detached matching, contact-sensor bridge,
+    simulated dVRK and cameras with ground truth, and post-collection tools.
+  </description>
+  <maintainer email="surgsync@example.org">surgsync developers</maintainer>
+  <license>MIT</license>
+
+  <buildtool_depend>catkin</buildtool_depend>
+
+  <depend>roscpp</depend>
+  <depend>rospy</depend>
+  <depend>std_msgs</depend>
+  <depend>std_srvs</depend>
+  <depend>sensor_msgs</depend>
+  <depend>geometry_msgs</depend>
+  <depend>message_filters</depend>
+  <depend>cv_bridge</depend>
+  <depend>libopencv-dev</depend>
+
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-opencv</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
+  <exec_depend>python3-h5py</exec_depend>
+
+  <test_depend>rostest</test_depend>
+  <test_depend>gtest</test_depend>
+  <test_depend>python3-pytest</test_depend>
+</package>

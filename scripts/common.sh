@@ -1,0 +1,20 @@
+# Sourced by the other scripts: one place for the paths and the interpreter rules.
+# ROS 1 on Debian uses /usr/bin/python3; a pyenv/conda python3 earlier on PATH breaks catkin.
+export PATH="/usr/bin:/bin:/usr/sbin:/sbin:${PATH}"
+SURGSYNC_ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+SURGSYNC_WS="${SURGSYNC_WS:-${SURGSYNC_ROOT}/.ws}"
+export SURGSYNC_ROOT SURGSYNC_WS
+export ROS_LOG_DIR="${ROS_LOG_DIR:-${SURGSYNC_WS}/log}"
+export PYTHONUNBUFFERED=1
+
+surgsync_source_ws() {
+  if [ ! -f "${SURGSYNC_WS}/devel/setup.bash" ]; then
+    echo "surgsync: workspace not built; run 'make build' first" >&2
+    return 1
+  fi
+  # setup.bash reads unset variables; relax nounset around it.
+  set +u
+  # shellcheck disable=SC1091
+  source "${SURGSYNC_WS}/devel/setup.bash"
+  set -u
+}

@@ -1,0 +1,22 @@
+#!/usr/bin/env bash
+# Install the Debian packages in deps/debian-packages.txt (idempotent: does nothing when all
+# are present). rosdep is not used: its index is unreachable from isolated lab networks.
+set -euo pipefail
+source "$(dirname "$0")/common.sh"
+list="${SURGSYNC_ROOT}/deps/debian-packages.txt"
+mapfile -t pkgs < <(grep -v -e '^\s*#' -e '^\s*$' "$list")
+missing=()
+for p in "${pkgs[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "surgsync: all ${#pkgs[@]} Debian packages present"
+  exit 0
+fi
+echo "surgsync: installing ${#missing[@]} Debian packages: ${missing[*]}"
+sudo=""
+[ "$(id -u)" -eq 0 ] || sudo="sudo"
+export DEBIAN_FRONTEND=noninteractive
+$sudo apt-get update -qq
+$sudo apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+echo "surgsync: Debian packages installed"

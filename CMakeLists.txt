@@ -28,6 +28,7 @@ set(SURGSYNC_COMPONENTS "sim;recorder_common;online_recorder;raw_logger" CACHE S
 foreach(component ${SURGSYNC_COMPONENTS})
   include(cmake/${component}.cmake)
 endforeach()
+include(cmake/contact.cmake)
 include(cmake/python_nodes.cmake)
 
 install(DIRECTORY launch config DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})

@@ -1,0 +1,1 @@
+# contact sensor + camera tests (see cmake/contact.cmake owner: contact part)

@@ -1,0 +1,32 @@
+"""Crash-safe file writes: temp file in the same folder, fsync, rename. A reader never sees half a file."""
+from __future__ import annotations
+
+import json
+import os
+import pathlib
+from typing import Any
+
+
+def atomic_write_bytes(path, data: bytes, fsync: bool = True) -> None:
+    path = pathlib.Path(path)
+    tmp = path.with_name(f".{path.name}.tmp")
+    with open(tmp, "wb") as handle:
+        handle.write(data)
+        if fsync:
+            handle.flush()
+            os.fsync(handle.fileno())
+    os.replace(tmp, path)
+
+
+def atomic_write_json(path, obj: Any, fsync: bool = False) -> None:
+    # allow_nan=False: the format forbids NaN/Infinity; builders already reject them.
+    atomic_write_bytes(path, json.dumps(obj, allow_nan=False).encode(), fsync=fsync)
+
+
+def atomic_write_text(path, text: str, fsync: bool = False) -> None:
+    atomic_write_bytes(path, text.encode(), fsync=fsync)
+
+
+def read_json(path) -> Any:
+    with open(path, "rb") as handle:
+        return json.load(handle)

@@ -148,3 +148,106 @@ def topic_for(psm: str, topic_format: str) -> str:
         return topic_format.format(psm=psm)
     except (KeyError, IndexError, ValueError) as err:
         raise ContactError(f"topic format {topic_format!r} must use only {{psm}}") from err
+
+
+class Source(enum.Enum):
+    """Where the bridge's contact states come from."""
+
+    DVRK = "dvrk"      # dVRK digital-input events (the Arduino output wired into a controller)
+    SERIAL = "serial"  # the Arduino's USB serial lines, thresholded here
+
+
+@dataclasses.dataclass(frozen=True)
+class BridgeConfig:
+    """The contact bridge's parameters (defaults and meaning: config/contact_bridge.yaml)."""
+
+    psms: List[str]
+    source: Source
+    input_topics: dict            # PSM -> dVRK digital-input event topic
+    output_topics: dict           # PSM -> latched state topic
+    raw_topics: dict              # PSM -> raw capacitance topic (serial source)
+    pressed_means_contact: bool
+    initial_contact: bool
+    heartbeat_rate_hz: float
+    no_publisher_warn_s: float
+    serial_port: str
+    serial_baud: int
+    serial_channels: List[str]    # serial channel i (0-based) -> PSM
+    serial_silence_warn_s: float
+    threshold: int
+    hysteresis: int
+
+    @classmethod
+    def from_params(cls, params: dict) -> "BridgeConfig":
+        """Validate the node's ``~`` parameters; every problem is a one-line ContactError."""
+        psms = [str(p) for p in params["psms"]]
+        if not psms or len(set(psms)) != len(psms):
+            raise ContactError(f"~psms must be a non-empty list of distinct arm names, got {psms}")
+        try:
+            source = Source(params["source"])
+        except ValueError as err:
+            raise ContactError(f"~source must be 'dvrk' or 'serial', got {params['source']!r}") from err
+        overrides = dict(params.get("input_topics") or {})
+        unknown = sorted(set(overrides) - set(psms))
+        if unknown:
+            raise ContactError(f"~input_topics names {unknown}, which are not in ~psms {psms}")
+        input_topics = {p: overrides.get(p) or topic_for(p, params["input_topic_format"]) for p in psms}
+        channels = [str(p) for p in params["serial_channels"]]
+        if source is Source.SERIAL:
+            if not 1 <= len(channels) <= MAX_SERIAL_CHANNELS:
+                raise ContactError(f"~serial_channels must list 1..3 PSMs, got {channels}")
+            stray = sorted(set(channels) - set(psms))
+            if stray:
+                raise ContactError(f"~serial_channels names {stray}, which are not in ~psms {psms}")
+            if not str(params["serial_port"]):
+                raise ContactError("~serial_port is empty; set it to the Arduino's port, e.g. /dev/ttyACM0")
+        rate_hz = float(params["heartbeat_rate_hz"])
+        if rate_hz <= 0:
+            raise ContactError(f"~heartbeat_rate_hz must be positive, got {rate_hz}")
+        # Validates threshold/hysteresis with the rule's own checks.
+        HysteresisThreshold(int(params["threshold"]), int(params["hysteresis"]))
+        return cls(
+            psms=psms, source=source, input_topics=input_topics,
+            output_topics={p: topic_for(p, params["output_topic_format"]) for p in psms},
+            raw_topics={p: topic_for(p, params["raw_topic_format"]) for p in psms},
+            pressed_means_contact=bool(params["pressed_means_contact"]),
+            initial_contact=bool(params["initial_contact"]),
+            heartbeat_rate_hz=rate_hz,
+            no_publisher_warn_s=float(params["no_publisher_warn_s"]),
+            serial_port=str(params["serial_port"]), serial_baud=int(params["serial_baud"]),
+            serial_channels=channels,
+            serial_silence_warn_s=float(params["serial_silence_warn_s"]),
+            threshold=int(params["threshold"]), hysteresis=int(params["hysteresis"]))
+
+
+class ContactBridge:
+    """All PSMs' latches; returns what the node must publish. Not thread-safe: the node serializes
+    calls and takes each arrival stamp inside that lock, so that published stamps never go back."""
+
+    def __init__(self, config: BridgeConfig, start_ns: int):
+        self.config = config
+        self.latches = {p: ContactLatch(config.initial_contact, start_ns) for p in config.psms}
+        self.thresholds = [HysteresisThreshold(config.threshold, config.hysteresis)
+                           for _ in config.serial_channels]
+
+    def on_event(self, psm: str, buttons: Sequence[int], arrival_ns: int) -> Optional[ContactState]:
+        """A digital-input event; the new state when it changed (to publish now), else None."""
+        latch = self.latches[psm]
+        if latch.apply(event_to_contact(buttons, self.config.pressed_means_contact), arrival_ns):
+            return latch.state
+        return None
+
+    def on_serial_sample(self, sample: SerialSample, arrival_ns: int):
+        """A firmware line: yields (psm, raw, firmware_contact, changed state or None) per channel."""
+        if len(sample.raw) < len(self.config.serial_channels):
+            raise ContactError(f"serial line has {len(sample.raw)} channels, "
+                               f"~serial_channels expects {len(self.config.serial_channels)}")
+        for channel, psm in enumerate(self.config.serial_channels):
+            raw = sample.raw[channel]
+            latch = self.latches[psm]
+            changed = latch.apply(self.thresholds[channel].update(raw), arrival_ns)
+            yield psm, raw, sample.firmware_contact[channel], latch.state if changed else None
+
+    def heartbeat(self) -> dict:
+        """PSM -> current contact, for the periodic republication."""
+        return {p: latch.state.contact for p, latch in self.latches.items()}

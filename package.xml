@@ -21,6 +21,7 @@
   <depend>message_filters</depend>
   <depend>cv_bridge</depend>
   <depend>libopencv-dev</depend>
+  <depend>topic_tools</depend>
 
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-opencv</exec_depend>

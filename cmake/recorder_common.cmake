@@ -1,1 +1,31 @@
-# recorder_common targets and tests (see docs/architecture.md)
+# recorder_common: the layer both recorders share (stream table, configuration, subscriptions,
+# stop handling, sample types and conversions, calibration and file helpers).
+# See docs/recorder_common.md for the API.
+find_package(topic_tools REQUIRED)  # ShapeShifter: *_cp as PoseStamped or TransformStamped
+find_package(nlohmann_json 3 REQUIRED)
+
+add_library(surgsync_recorder_common
+  src/recorder/calibration_io.cpp
+  src/recorder/conversions.cpp
+  src/recorder/file_io.cpp
+  src/recorder/recorder_config.cpp
+  src/recorder/samples.cpp
+  src/recorder/stop_control.cpp
+  src/recorder/stream_table.cpp
+  src/recorder/subscriber_set.cpp)
+target_include_directories(surgsync_recorder_common PUBLIC ${topic_tools_INCLUDE_DIRS})
+target_link_libraries(surgsync_recorder_common PUBLIC
+  ${catkin_LIBRARIES} ${topic_tools_LIBRARIES} ${OpenCV_LIBRARIES} nlohmann_json::nlohmann_json
+  Threads::Threads)
+add_dependencies(surgsync_recorder_common ${catkin_EXPORTED_TARGETS})
+
+if(CATKIN_ENABLE_TESTING)
+  # Unit tests of the table, configuration validation and message conversions: no master needed.
+  catkin_add_gtest(test_recorder_common
+    test/gtest/test_recorder_stream_table.cpp
+    test/gtest/test_recorder_config.cpp
+    test/gtest/test_recorder_conversions.cpp)
+  if(TARGET test_recorder_common)
+    target_link_libraries(test_recorder_common surgsync_recorder_common GTest::gtest_main)
+  endif()
+endif()

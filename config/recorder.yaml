@@ -1,0 +1,21 @@
+# Stream selection and clip meta data shared by the online recorder and the offline raw logger
+# (read by surgsync::recorder::readRecorderConfig from the node's private namespace).
+# Lists may also be given as one string ("PSM1 PSM2 ECM"), as roslaunch args do.
+arms: [PSM1, PSM2, ECM]     # any of PSM1 PSM2 PSM3 ECM; topics /<ARM>/measured_js, ... (docs/recorder_common.md)
+camera_ns: /endoscope       # stereo rig: <camera_ns>/{left,right}/{image_raw,camera_info}
+mono: false                 # true: left camera only
+side_camera: false          # record <side_ns>/image_raw too (optional stream)
+side_ns: /side
+contact: true               # record the latched contact state /<PSM>/contact
+contact_arms: []            # PSMs with a contact sensor; empty list = every recorded PSM
+data_root: ~/surgsync_data  # clips go to <data_root>/online/<n>/ (offline: offline_raw/<n>/)
+calibration_dir: ""         # folder with left.yaml, right.yaml[, stereo_calib_params.json]; "": from camera_info
+hand_eye_dir: ""            # every *.json in it is copied to hand_eye_calibration/; "": folder left empty
+duration: 0.0               # s; stop after this long (0: until q, Ctrl-C or ~stop)
+no_data_warning: 3.0        # s; warn about each topic that received nothing this long after start
+# meta_data.json ("" is written as null)
+user_id: ""
+skill_level: ""             # Expert | Intermediate | Novice | Others
+case_type: ""               # Clinical | Ex-vivo | Table-Top Phantom | Digital Simulation | Physical Simulation | Others
+tools: ""                   # "PSM1:Large_Needle_Driver PSM2:Prograsp_Forceps" or a dict {PSM1: ..., PSM2: ...}
+task: ""

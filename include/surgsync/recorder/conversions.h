@@ -1,0 +1,39 @@
+// Pure conversions from ROS messages to the plain sample types (no node, no master: unit-testable).
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include <geometry_msgs/PoseStamped.h>
+#include <geometry_msgs/TransformStamped.h>
+#include <geometry_msgs/TwistStamped.h>
+#include <ros/time.h>
+#include <sensor_msgs/CameraInfo.h>
+#include <sensor_msgs/Image.h>
+#include <sensor_msgs/JointState.h>
+#include <sensor_msgs/Joy.h>
+
+#include "surgsync/recorder/samples.h"
+
+namespace surgsync {
+namespace recorder {
+
+int64_t rosTimeToNs(const ros::Time& time);
+
+KinematicSample fromJointState(const sensor_msgs::JointState& msg, int64_t receive_ns);
+KinematicSample fromPoseStamped(const geometry_msgs::PoseStamped& msg, int64_t receive_ns);
+// Pre-2.2 dVRK publishes *_cp as TransformStamped: same content, other field names.
+KinematicSample fromTransformStamped(const geometry_msgs::TransformStamped& msg,
+                                     int64_t receive_ns);
+KinematicSample fromTwistStamped(const geometry_msgs::TwistStamped& msg, int64_t receive_ns);
+// Latched contact state (sensor_msgs/Joy, buttons[0] 1 = contact). Returns false for a message
+// without buttons.
+bool fromContactJoy(const sensor_msgs::Joy& msg, int64_t receive_ns, ContactSample* out);
+CameraCalibration fromCameraInfo(const sensor_msgs::CameraInfo& msg);
+// Converts to BGR8 (sharing the message buffer when it already is bgr8). Returns false with a
+// reason in *error for an unsupported encoding.
+bool fromImage(const sensor_msgs::ImageConstPtr& msg, int64_t receive_ns, ImageFrame* out,
+               std::string* error);
+
+}  // namespace recorder
+}  // namespace surgsync

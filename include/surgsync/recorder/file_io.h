@@ -1,0 +1,23 @@
+// Crash-safe file output shared by the recorders.
+#pragma once
+
+#include <string>
+
+namespace surgsync {
+namespace recorder {
+
+// Writes `content` to `path` through `<path>.tmp` + rename, so that `path` is either absent or
+// complete. Returns false with a reason on failure.
+bool writeFileAtomic(const std::string& path, const std::string& content, std::string* error);
+
+// The first decimal name under `parent` that does not exist yet (0, 1, 2, ...), created as a
+// directory; an existing clip is never reused. Returns an empty string with a reason on failure.
+std::string createNextIndexedDir(const std::string& parent, std::string* error);
+
+// Copies every regular file ending in `suffix` from `from_dir` into `to_dir`. Returns the number
+// copied, or -1 with a reason.
+int copyFilesWithSuffix(const std::string& from_dir, const std::string& to_dir,
+                        const std::string& suffix, std::string* error);
+
+}  // namespace recorder
+}  // namespace surgsync

@@ -1,0 +1,56 @@
+// Configuration shared by the online recorder and the offline raw logger: which streams, where to
+// write, the clip's meta data, calibration sources and when to stop. Read once, from the node's
+// private namespace, by readRecorderConfig(); every parameter has its default in
+// config/recorder.yaml.
+#pragma once
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include <ros/node_handle.h>
+
+#include "surgsync/recorder/stream_table.h"
+
+namespace surgsync {
+namespace recorder {
+
+// Fields of meta_data.json (raw-clip-format.md); an empty string is written as null.
+struct MetaData {
+  std::string user_id;
+  std::string skill_level;                   // Expert | Intermediate | Novice | Others
+  std::string case_type;                     // Clinical | Ex-vivo | ... | Others
+  std::map<std::string, std::string> tools;  // PSM -> tool name
+  std::string task;
+};
+
+struct RecorderConfig {
+  StreamSelection streams;
+  std::string data_root = "~/surgsync_data";  // "~" expands to $HOME
+  MetaData meta;
+  std::string calibration_dir;  // left.yaml, right.yaml[, side.yaml, stereo_calib_params.json]
+                                // copied from here; empty: written from received camera_info
+  std::string hand_eye_dir;     // every *.json copied into hand_eye_calibration/; empty: none
+  double duration_s = 0.0;      // stop after this long; 0: until stopped
+  double no_data_warning_s = 3.0;  // warn about a topic silent for this long after start
+};
+
+// Checks a configuration; returns an empty string when it is valid, else a one-line reason that
+// says how to fix it. Touches the file system only to read (nothing is created).
+std::string validateRecorderConfig(const RecorderConfig& config);
+
+// Reads every shared parameter from `private_nh` (defaults as in RecorderConfig), normalizes
+// (expands "~", splits list strings) and validates. On failure returns false with the reason.
+bool readRecorderConfig(const ros::NodeHandle& private_nh, RecorderConfig* config,
+                        std::string* error);
+
+// "a b,c" or a YAML list parameter -> {"a", "b", "c"}; shared helper for list-valued params.
+std::vector<std::string> splitList(const std::string& text);
+// "~/x" -> "$HOME/x".
+std::string expandHome(const std::string& path);
+// True when `path` could be created or written: an existing writable directory, or a missing
+// path whose nearest existing ancestor is a writable directory.
+bool isWritableOrCreatable(const std::string& path, std::string* reason);
+
+}  // namespace recorder
+}  // namespace surgsync

@@ -1,0 +1,80 @@
+// The one table of recorded streams. Subscriptions, file names, kinematic JSON keys and time_syn
+// keys are all derived from these rows: adding a stream to the recorders means adding one row.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace surgsync {
+namespace recorder {
+
+enum class SampleKind { kJointState, kPose, kTwist, kImage, kContact };
+
+// Where a per-arm topic sits in the raw clip's kinematic/<ARM>/<i>.json and time_syn/<i>.json.
+enum class ArmBlock { kMeasured, kSetpoint, kJaw };
+
+struct ArmTopicRow {
+  const char* topic_suffix;  // relative to /<ARM>/, e.g. "local/measured_cp"
+  SampleKind kind;
+  ArmBlock block;
+  const char* json_key;      // key in the block: "local_measured_cp"; jaw rows: "measured_data"
+  const char* stamp_key;     // key in time_syn's block: "local_measured_cp_stamp"
+  bool psm_only;
+};
+
+// The dVRK CRTK topics recorded for each arm (see shared/reference/dvrk-interfaces.md).
+const std::vector<ArmTopicRow>& armTopicTable();
+
+enum class CameraId { kLeft, kRight, kSide };
+
+struct CameraRow {
+  CameraId id;
+  const char* name;              // "left": stream id, raw-log video stem, calibration file stem
+  bool on_side_rig;              // topic under side_ns (else under camera_ns)
+  const char* topic_prefix;      // inside the rig namespace: "left/" -> <ns>/left/image_raw
+  const char* online_image_dir;  // raw clip folder, online variant
+  const char* offline_image_dir; // raw clip folder, offline variant (side camera: image/side1)
+  const char* raw_video_stem;    // offline raw log: <raw>/<stem>.<ext>
+  const char* stamp_key;         // time_syn key
+};
+
+const std::vector<CameraRow>& cameraTable();
+const CameraRow& cameraRow(CameraId id);
+
+// The arms the recorders know, and which of them are PSMs.
+const std::vector<std::string>& knownArms();
+bool isKnownArm(const std::string& arm);
+bool isPsm(const std::string& arm);
+
+// Which streams a recording uses (set from parameters by RecorderConfig).
+struct StreamSelection {
+  std::vector<std::string> arms{"PSM1", "PSM2", "ECM"};
+  std::string camera_ns = "/endoscope";
+  bool mono = false;                     // no right camera
+  bool side_camera = false;
+  std::string side_ns = "/side";
+  std::vector<std::string> contact_arms;  // PSMs with a contact sensor: /<PSM>/contact
+};
+
+// One concrete stream of a recording, derived from a table row and the selection.
+struct StreamSpec {
+  int index = 0;          // position in the stream vector; the left camera is always 0
+  std::string id;         // unique: "left", "PSM1/measured_js", "PSM1/contact"
+  std::string topic;      // absolute topic name
+  SampleKind kind = SampleKind::kImage;
+  std::string arm;        // empty for cameras
+  const ArmTopicRow* arm_row = nullptr;     // set for arm topics
+  const CameraRow* camera_row = nullptr;    // set for cameras
+  std::string info_topic;                   // cameras: <ns>/.../camera_info
+  bool required = true;   // false: side camera and contact (optional, may be absent)
+  std::string file_stem;  // flat file name for per-topic logs: "PSM1_local_measured_cp", "left"
+};
+
+// Streams in a fixed order: cameras (left first), then per arm its table rows, then contact.
+std::vector<StreamSpec> buildStreams(const StreamSelection& selection);
+
+// Joins a namespace and a relative name into an absolute topic ("/endoscope" + "left/image_raw").
+std::string joinTopic(const std::string& ns, const std::string& name);
+
+}  // namespace recorder
+}  // namespace surgsync

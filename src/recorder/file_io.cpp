@@ -1,0 +1,91 @@
+#include "surgsync/recorder/file_io.h"
+
+#include <algorithm>
+#include <cerrno>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+
+namespace fs = std::filesystem;
+
+namespace surgsync {
+namespace recorder {
+
+bool writeFileAtomic(const std::string& path, const std::string& content, std::string* error) {
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) {
+      *error = "cannot open " + tmp + ": " + std::strerror(errno);
+      return false;
+    }
+    out.write(content.data(), static_cast<std::streamsize>(content.size()));
+    if (!out) {
+      *error = "cannot write " + tmp + ": " + std::strerror(errno);
+      return false;
+    }
+  }
+  std::error_code ec;
+  fs::rename(tmp, path, ec);
+  if (ec) {
+    *error = "cannot rename " + tmp + ": " + ec.message();
+    return false;
+  }
+  return true;
+}
+
+std::string createNextIndexedDir(const std::string& parent, std::string* error) {
+  std::error_code ec;
+  fs::create_directories(parent, ec);
+  if (ec) {
+    *error = "cannot create " + parent + ": " + ec.message();
+    return "";
+  }
+  // Start after the highest existing index, so that a deleted clip's number is never reused.
+  int first = 0;
+  for (const auto& entry : fs::directory_iterator(parent, ec)) {
+    const std::string name = entry.path().filename().string();
+    if (!name.empty() && name.find_first_not_of("0123456789") == std::string::npos &&
+        name.size() < 10) {
+      first = std::max(first, std::stoi(name) + 1);
+    }
+  }
+  for (int index = first; index < first + 1000000; ++index) {
+    const fs::path candidate = fs::path(parent) / std::to_string(index);
+    // create_directory is atomic: two recorders never get the same index.
+    if (fs::create_directory(candidate, ec)) return candidate.string();
+    if (ec) {
+      *error = "cannot create " + candidate.string() + ": " + ec.message();
+      return "";
+    }
+  }
+  *error = "no free clip index under " + parent;
+  return "";
+}
+
+int copyFilesWithSuffix(const std::string& from_dir, const std::string& to_dir,
+                        const std::string& suffix, std::string* error) {
+  std::error_code ec;
+  int copied = 0;
+  for (const auto& entry : fs::directory_iterator(from_dir, ec)) {
+    const std::string name = entry.path().filename().string();
+    if (!entry.is_regular_file() || name.size() < suffix.size() ||
+        name.compare(name.size() - suffix.size(), suffix.size(), suffix) != 0) {
+      continue;
+    }
+    fs::copy_file(entry.path(), fs::path(to_dir) / name, fs::copy_options::overwrite_existing, ec);
+    if (ec) {
+      *error = "cannot copy " + entry.path().string() + ": " + ec.message();
+      return -1;
+    }
+    ++copied;
+  }
+  if (ec) {
+    *error = "cannot list " + from_dir + ": " + ec.message();
+    return -1;
+  }
+  return copied;
+}
+
+}  // namespace recorder
+}  // namespace surgsync

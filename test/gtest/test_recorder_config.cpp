@@ -1,0 +1,74 @@
+// Configuration validation: each bad value gives one reason naming the parameter.
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+
+#include <filesystem>
+
+#include "surgsync/recorder/recorder_config.h"
+
+using namespace surgsync::recorder;
+namespace fs = std::filesystem;
+
+namespace {
+
+RecorderConfig validConfig() {
+  RecorderConfig config;
+  config.data_root = (fs::temp_directory_path() / "surgsync_test_config_root").string();
+  return config;
+}
+
+}  // namespace
+
+TEST(RecorderConfig, DefaultsAreValid) { EXPECT_EQ(validateRecorderConfig(validConfig()), ""); }
+
+TEST(RecorderConfig, UnknownArmIsRejected) {
+  RecorderConfig config = validConfig();
+  config.streams.arms = {"PSM1", "PSM4"};
+  const std::string reason = validateRecorderConfig(config);
+  EXPECT_NE(reason.find("unknown arm 'PSM4'"), std::string::npos) << reason;
+}
+
+TEST(RecorderConfig, ContactArmMustBeARecordedPsm) {
+  RecorderConfig config = validConfig();
+  config.streams.contact_arms = {"PSM3"};
+  EXPECT_NE(validateRecorderConfig(config).find("contact_arms"), std::string::npos);
+}
+
+TEST(RecorderConfig, UnwritableDataRootIsRejectedAndNotCreated) {
+  if (geteuid() == 0) {
+    // root may write anywhere: use a path below a regular file instead.
+    RecorderConfig config = validConfig();
+    config.data_root = "/etc/hostname/clips";
+    EXPECT_NE(validateRecorderConfig(config).find("data_root"), std::string::npos);
+    return;
+  }
+  RecorderConfig config = validConfig();
+  config.data_root = "/proc/surgsync_clips";
+  EXPECT_NE(validateRecorderConfig(config).find("data_root"), std::string::npos);
+  EXPECT_FALSE(fs::exists(config.data_root));
+}
+
+TEST(RecorderConfig, MetaDataVocabularyIsChecked) {
+  RecorderConfig config = validConfig();
+  config.meta.skill_level = "novice";
+  EXPECT_NE(validateRecorderConfig(config).find("skill_level"), std::string::npos);
+  config = validConfig();
+  config.meta.tools = {{"PSM1", "Hammer"}};
+  EXPECT_NE(validateRecorderConfig(config).find("Hammer"), std::string::npos);
+  config = validConfig();
+  config.meta.case_type = "Ex-vivo";
+  config.meta.tools = {{"PSM1", "Large_Needle_Driver"}};
+  EXPECT_EQ(validateRecorderConfig(config), "");
+}
+
+TEST(RecorderConfig, NegativeDurationIsRejected) {
+  RecorderConfig config = validConfig();
+  config.duration_s = -1.0;
+  EXPECT_NE(validateRecorderConfig(config).find("duration"), std::string::npos);
+}
+
+TEST(RecorderConfig, SplitListAcceptsSpacesAndCommas) {
+  EXPECT_EQ(splitList("PSM1, PSM2 ECM"), (std::vector<std::string>{"PSM1", "PSM2", "ECM"}));
+  EXPECT_TRUE(splitList("  ").empty());
+}

@@ -1,0 +1,244 @@
+// CameraRecorder and the video encoders: frames in, video + timetable out, drops counted.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <condition_variable>
+#include <fstream>
+#include <iterator>
+#include <mutex>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
+
+#include "surgsync/offline/camera_recorder.h"
+#include "surgsync/offline/json_lines_writer.h"
+#include "surgsync/offline/video_encoder.h"
+
+using namespace surgsync::offline;
+using surgsync::recorder::ImageFrame;
+
+namespace {
+
+std::string tempPath(const std::string& name) { return ::testing::TempDir() + "/" + name; }
+
+std::string readText(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+ImageFrame makeFrame(int index, int width = 64, int height = 48) {
+  ImageFrame frame;
+  frame.stamp_ns = 1000000000LL + index * 16666667LL;
+  frame.receive_ns = frame.stamp_ns + 2000000;
+  frame.bgr = cv::Mat(height, width, CV_8UC3, cv::Scalar(index * 10 % 256, 100, 200));
+  cv::rectangle(frame.bgr, cv::Rect(index % width, 5, 8, 8), cv::Scalar(0, 0, 0), cv::FILLED);
+  return frame;
+}
+
+CameraRecorderOptions optionsFor(const std::string& camera, const std::string& codec) {
+  CameraRecorderOptions options;
+  options.camera = camera;
+  options.video_path = tempPath(camera + findVideoCodec(codec)->extension);
+  options.timetable_path = tempPath(camera + "_timetable.json");
+  options.dropped_path = tempPath(camera + "_dropped.json");
+  options.encoder.codec = codec;
+  options.queue_capacity = 100;
+  return options;
+}
+
+}  // namespace
+
+TEST(JsonLinesWriter, LinesWhileOpenListAfterFinalize) {
+  const std::string path = tempPath("lines.json");
+  JsonLinesWriter writer(path);
+  writer.append({{"frame", 0}});
+  writer.append({{"frame", 1}});
+  EXPECT_EQ(readText(path), "{\"frame\":0}\n{\"frame\":1}\n");  // flushed line by line
+  writer.finalize();
+  const auto list = nlohmann::json::parse(readText(path));
+  ASSERT_TRUE(list.is_array());
+  ASSERT_EQ(list.size(), 2u);
+  EXPECT_EQ(list[1]["frame"], 1);
+  EXPECT_EQ(writer.entryCount(), 2u);
+}
+
+TEST(JsonLinesWriter, EmptyFinalizesToEmptyList) {
+  const std::string path = tempPath("empty_lines.json");
+  JsonLinesWriter writer(path);
+  writer.finalize();
+  EXPECT_TRUE(nlohmann::json::parse(readText(path)).empty());
+}
+
+TEST(VideoCodecTable, UnknownCodecListsTheValidOnes) {
+  VideoEncoderOptions options;
+  options.codec = "h265";
+  try {
+    makeVideoEncoder(options);
+    FAIL() << "expected an exception";
+  } catch (const std::invalid_argument& error) {
+    EXPECT_NE(std::string(error.what()).find("mjpeg, ffv1"), std::string::npos) << error.what();
+  }
+  options.codec = "mjpeg";
+  options.jpeg_quality = 0;
+  EXPECT_THROW(makeVideoEncoder(options), std::invalid_argument);
+}
+
+TEST(CameraRecorder, MjpegEveryFrameWithTimetableAndByteRanges) {
+  const CameraRecorderOptions options = optionsFor("left", "mjpeg");
+  CameraRecorder recorder(options, nullptr, nullptr);
+  for (int i = 0; i < 20; ++i) recorder.push(makeFrame(i));
+  recorder.stop();
+  const CameraRecorderStats stats = recorder.stats();
+  EXPECT_EQ(stats.frames_received, 20u);
+  EXPECT_EQ(stats.frames_written, 20u);
+  EXPECT_EQ(stats.frames_dropped, 0u);
+  EXPECT_EQ(stats.width, 64);
+
+  const auto timetable = nlohmann::json::parse(readText(options.timetable_path));
+  ASSERT_EQ(timetable.size(), 20u);
+  const std::string video = readText(options.video_path);
+  EXPECT_EQ(stats.bytes_written, video.size());
+  for (int i = 0; i < 20; ++i) {
+    const auto& entry = timetable[i];
+    EXPECT_EQ(entry["frame"], i);
+    EXPECT_EQ(entry["timestamp_ns"].get<int64_t>(), makeFrame(i).stamp_ns);
+    EXPECT_EQ(entry["receive_ns"].get<int64_t>(), makeFrame(i).receive_ns);
+    const std::vector<unsigned char> jpeg(video.begin() + entry["byte_offset"].get<int64_t>(),
+                                          video.begin() + entry["byte_offset"].get<int64_t>() +
+                                              entry["byte_size"].get<int64_t>());
+    const cv::Mat decoded = cv::imdecode(jpeg, cv::IMREAD_COLOR);
+    ASSERT_EQ(decoded.size(), cv::Size(64, 48));
+    // Lossy, but clearly this frame: nearer to frame i than to its neighbour (blue differs by 10).
+    const double error_own = cv::norm(decoded, makeFrame(i).bgr, cv::NORM_L1) / decoded.total();
+    const double error_next = cv::norm(decoded, makeFrame(i + 1).bgr, cv::NORM_L1) / decoded.total();
+    EXPECT_LT(error_own, 6.0);  // summed over the 3 channels
+    EXPECT_LT(error_own, error_next);
+  }
+}
+
+TEST(CameraRecorder, Ffv1IsBitExact) {
+  const CameraRecorderOptions options = optionsFor("side1", "ffv1");
+  CameraRecorder recorder(options, nullptr, nullptr);
+  for (int i = 0; i < 5; ++i) recorder.push(makeFrame(i));
+  recorder.stop();
+  EXPECT_EQ(recorder.stats().frames_written, 5u);
+  cv::VideoCapture capture(options.video_path, cv::CAP_FFMPEG);
+  ASSERT_TRUE(capture.isOpened());
+  cv::Mat decoded;
+  int count = 0;
+  while (capture.read(decoded)) {
+    EXPECT_EQ(cv::norm(decoded, makeFrame(count).bgr, cv::NORM_INF), 0.0) << "frame " << count;
+    ++count;
+  }
+  EXPECT_EQ(count, 5);
+}
+
+TEST(CameraRecorder, FrameOfAnotherSizeIsDroppedAndCounted) {
+  const CameraRecorderOptions options = optionsFor("right", "mjpeg");
+  std::vector<std::string> reasons;
+  std::mutex reasons_mutex;
+  CameraRecorder recorder(
+      options,
+      [&](const std::string&, FrameDropReason reason, int64_t, uint64_t) {
+        std::lock_guard<std::mutex> lock(reasons_mutex);
+        reasons.push_back(frameDropReasonName(reason));
+      },
+      nullptr);
+  recorder.push(makeFrame(0));
+  recorder.push(makeFrame(1, 32, 32));
+  recorder.push(makeFrame(2));
+  recorder.stop();
+  EXPECT_EQ(recorder.stats().frames_written, 2u);
+  EXPECT_EQ(recorder.stats().frames_dropped, 1u);
+  ASSERT_EQ(reasons.size(), 1u);
+  EXPECT_EQ(reasons[0], "size_changed");
+  const auto dropped = nlohmann::json::parse(readText(options.dropped_path));
+  ASSERT_EQ(dropped.size(), 1u);
+  EXPECT_EQ(dropped[0]["timestamp_ns"].get<int64_t>(), makeFrame(1).stamp_ns);
+  EXPECT_EQ(nlohmann::json::parse(readText(options.timetable_path))[1]["timestamp_ns"].get<int64_t>(),
+            makeFrame(2).stamp_ns);
+}
+
+TEST(CameraRecorder, LateFramesAfterStopAreIgnored) {
+  CameraRecorder recorder(optionsFor("late", "mjpeg"), nullptr, nullptr);
+  recorder.push(makeFrame(0));
+  recorder.stop();
+  recorder.push(makeFrame(1));
+  recorder.stop();  // idempotent
+  EXPECT_EQ(recorder.stats().frames_received, 1u);
+  EXPECT_EQ(recorder.stats().frames_written, 1u);
+}
+
+namespace {
+
+// An encoder whose write() waits until the test opens the gate: the queue fills deterministically.
+class GatedEncoder : public VideoEncoder {
+ public:
+  void open(const std::string&, int, int, double) override {}
+  EncodedFrameLocation write(const cv::Mat&) override {
+    std::unique_lock<std::mutex> lock(mutex_);
+    ++entered_;
+    changed_.notify_all();
+    changed_.wait(lock, [this] { return open_; });
+    return {};
+  }
+  void close() override {}
+  uint64_t bytesWritten() const override { return 0; }
+
+  void waitUntilEntered(int count) {
+    std::unique_lock<std::mutex> lock(mutex_);
+    changed_.wait(lock, [&] { return entered_ >= count; });
+  }
+  void openGate() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    open_ = true;
+    changed_.notify_all();
+  }
+
+ private:
+  std::mutex mutex_;
+  std::condition_variable changed_;
+  int entered_ = 0;
+  bool open_ = false;
+};
+
+}  // namespace
+
+// Pushed:   0 1 2 3 4        (encoder busy with 0; queue holds 2)
+// Queued:   . 1 2 x x
+// Written:  0 1 2            dropped: 3 4 (queue_full), each counted and reported
+TEST(CameraRecorder, FullQueueDropsAreCountedAndReported) {
+  CameraRecorderOptions options = optionsFor("gated", "mjpeg");
+  options.queue_capacity = 2;
+  auto encoder = std::make_unique<GatedEncoder>();
+  GatedEncoder* gate = encoder.get();
+  std::vector<uint64_t> drop_counts;
+  CameraRecorder recorder(
+      options, std::move(encoder),
+      [&](const std::string& camera, FrameDropReason reason, int64_t, uint64_t so_far) {
+        EXPECT_EQ(camera, "gated");
+        EXPECT_EQ(reason, FrameDropReason::QueueFull);
+        drop_counts.push_back(so_far);
+      },
+      nullptr);
+  recorder.push(makeFrame(0));
+  gate->waitUntilEntered(1);
+  for (int i = 1; i < 5; ++i) recorder.push(makeFrame(i));
+  gate->openGate();
+  recorder.stop();
+  const CameraRecorderStats stats = recorder.stats();
+  EXPECT_EQ(stats.frames_received, 5u);
+  EXPECT_EQ(stats.frames_written, 3u);
+  EXPECT_EQ(stats.frames_dropped, 2u);
+  EXPECT_EQ(stats.max_queue_depth, 2u);
+  EXPECT_EQ(drop_counts, (std::vector<uint64_t>{1, 2}));
+  const auto dropped = nlohmann::json::parse(readText(options.dropped_path));
+  ASSERT_EQ(dropped.size(), 2u);
+  EXPECT_EQ(dropped[0]["reason"], "queue_full");
+  EXPECT_EQ(dropped[1]["timestamp_ns"].get<int64_t>(), makeFrame(4).stamp_ns);
+}

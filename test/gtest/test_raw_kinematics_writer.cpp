@@ -1,0 +1,142 @@
+// RawKinematicsWriter against the documented byte layout (docs/raw_log_format.md). The Python
+// reader reads this writer's output in test/python/test_rawlog_cpp_roundtrip.py.
+#include <gtest/gtest.h>
+
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <iterator>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "surgsync/offline/raw_kinematics_writer.h"
+
+using surgsync::offline::KinMessageType;
+using surgsync::offline::RawKinematicsWriter;
+using surgsync::offline::kinLogLayoutFor;
+
+namespace {
+
+constexpr int64_t kFlushPeriodNs = 100000000;  // 100 ms
+
+std::string tempPath(const std::string& name) {
+  const char* out_dir = std::getenv("SURGSYNC_KINLOG_OUT");  // set by the Python round-trip test
+  const std::string dir = out_dir ? out_dir : ::testing::TempDir();
+  return dir + "/" + name;
+}
+
+std::vector<unsigned char> readBytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+template <typename T>
+T readLittleEndian(const std::vector<unsigned char>& bytes, size_t offset) {
+  uint64_t value = 0;
+  for (size_t i = 0; i < sizeof(T); ++i) value |= static_cast<uint64_t>(bytes.at(offset + i)) << (8 * i);
+  T out;
+  std::memcpy(&out, &value, sizeof(T));
+  return out;
+}
+
+off_t fileSize(const std::string& path) {
+  struct stat info;
+  return ::stat(path.c_str(), &info) == 0 ? info.st_size : -1;
+}
+
+}  // namespace
+
+TEST(RawKinematicsWriter, HeaderMatchesTheDocumentedLayout) {
+  const std::string path = tempPath("header.bin");
+  const std::string topic = "/PSM1/measured_js";
+  {
+    RawKinematicsWriter writer(path, topic, kinLogLayoutFor(KinMessageType::JointState, 6), kFlushPeriodNs);
+    writer.close();
+  }
+  const auto bytes = readBytes(path);
+  ASSERT_EQ(std::string(bytes.begin(), bytes.begin() + 8), "SSKINLOG");
+  EXPECT_EQ(readLittleEndian<uint16_t>(bytes, 8), 1);    // version
+  EXPECT_EQ(readLittleEndian<uint16_t>(bytes, 10), 1);   // JointState
+  EXPECT_EQ(readLittleEndian<uint16_t>(bytes, 12), 3);   // groups
+  const uint16_t header_bytes = readLittleEndian<uint16_t>(bytes, 14);
+  EXPECT_EQ(header_bytes % 8, 0);
+  EXPECT_EQ(readLittleEndian<uint32_t>(bytes, 16), 16u + 8u * 18u);  // record size
+  EXPECT_EQ(readLittleEndian<uint32_t>(bytes, 20), topic.size());
+  for (size_t group = 0; group < 3; ++group) EXPECT_EQ(readLittleEndian<uint32_t>(bytes, 24 + 4 * group), 6u);
+  EXPECT_EQ(readLittleEndian<uint32_t>(bytes, 36), 0u);
+  EXPECT_EQ(std::string(bytes.begin() + 40, bytes.begin() + 40 + topic.size()), topic);
+  EXPECT_EQ(bytes.size(), header_bytes);  // no records
+}
+
+TEST(RawKinematicsWriter, RecordsAreLittleEndianStampsThenValues) {
+  const std::string path = tempPath("records.bin");
+  RawKinematicsWriter writer(path, "/ECM/measured_cp", kinLogLayoutFor(KinMessageType::Pose, 0), kFlushPeriodNs);
+  writer.append(1700000000123456789, 1700000000124000000, {0.1, -0.2, 0.3, 0.0, 0.0, 0.0, 1.0}, 0);
+  writer.append(1700000000124456789, 1700000000125000000,
+                {0.4, 0.5, std::numeric_limits<double>::quiet_NaN(), 0.0, 0.0, 1.0, 0.0}, 1);
+  writer.close();
+  const auto bytes = readBytes(path);
+  const size_t header_bytes = readLittleEndian<uint16_t>(bytes, 14);
+  const size_t record_bytes = 16 + 8 * 7;
+  ASSERT_EQ(bytes.size(), header_bytes + 2 * record_bytes);
+  EXPECT_EQ(readLittleEndian<int64_t>(bytes, header_bytes), 1700000000123456789);
+  EXPECT_EQ(readLittleEndian<int64_t>(bytes, header_bytes + 8), 1700000000124000000);
+  EXPECT_DOUBLE_EQ(readLittleEndian<double>(bytes, header_bytes + 16), 0.1);
+  EXPECT_DOUBLE_EQ(readLittleEndian<double>(bytes, header_bytes + 24), -0.2);
+  EXPECT_TRUE(std::isnan(readLittleEndian<double>(bytes, header_bytes + record_bytes + 32)));
+  EXPECT_EQ(writer.recordCount(), 2u);
+  EXPECT_EQ(writer.firstStampNs(), 1700000000123456789);
+  EXPECT_EQ(writer.lastStampNs(), 1700000000124456789);
+  EXPECT_EQ(writer.bytesWritten(), bytes.size());
+}
+
+// Buffered:  a....b....c          (appends at 0, 50, 100 ms)
+// On disk:   header only until c  (c is 100 ms after a: everything is flushed)
+TEST(RawKinematicsWriter, FlushesOnceTheOldestRecordIsAFlushPeriodOld) {
+  const std::string path = tempPath("flush.bin");
+  RawKinematicsWriter writer(path, "/PSM1/contact", kinLogLayoutFor(KinMessageType::Contact, 0), kFlushPeriodNs);
+  const off_t header_size = fileSize(path);
+  writer.append(1, 1, {1.0}, 0);
+  writer.append(2, 2, {0.0}, 50000000);
+  EXPECT_EQ(fileSize(path), header_size) << "records should stay buffered within the flush period";
+  writer.append(3, 3, {1.0}, kFlushPeriodNs);
+  EXPECT_EQ(fileSize(path), header_size + 3 * 24);
+  writer.append(4, 4, {0.0}, kFlushPeriodNs + 1);
+  writer.flush();  // the periodic timer's call: a quiet topic reaches the disk too
+  EXPECT_EQ(fileSize(path), header_size + 4 * 24);
+  writer.close();
+}
+
+TEST(RawKinematicsWriter, RejectsAWrongValueCount) {
+  RawKinematicsWriter writer(tempPath("count.bin"), "/x", kinLogLayoutFor(KinMessageType::Twist, 0), kFlushPeriodNs);
+  EXPECT_THROW(writer.append(1, 1, {1.0, 2.0}, 0), std::invalid_argument);
+}
+
+TEST(RawKinematicsWriter, UnwritablePathThrowsNamingIt) {
+  try {
+    RawKinematicsWriter writer("/nonexistent-dir/x.bin", "/x", kinLogLayoutFor(KinMessageType::Contact, 0),
+                               kFlushPeriodNs);
+    FAIL() << "expected an exception";
+  } catch (const std::runtime_error& error) {
+    EXPECT_NE(std::string(error.what()).find("/nonexistent-dir/x.bin"), std::string::npos);
+  }
+}
+
+// The fixture for the Python reader (test_rawlog_cpp_roundtrip.py): values it recomputes.
+TEST(RawKinematicsWriter, WritesFileForPythonReader) {
+  const std::string path = tempPath("cpp_joint_state.bin");
+  RawKinematicsWriter writer(path, "/PSM2/measured_js", kinLogLayoutFor(KinMessageType::JointState, 6),
+                             kFlushPeriodNs);
+  for (int i = 0; i < 100; ++i) {
+    std::vector<double> values(18);
+    for (int j = 0; j < 18; ++j) values[j] = i * 0.001 + j * 0.1;
+    writer.append(1700000000000000000 + i * 1000000LL, 1700000000000500000 + i * 1000000LL, values, i * 1000000LL);
+  }
+  writer.close();
+  EXPECT_EQ(writer.recordCount(), 100u);
+}

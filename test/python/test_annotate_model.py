@@ -1,0 +1,175 @@
+"""The annotation model without Qt: vocabulary, label edits with undo/redo, load/save rules."""
+import json
+
+import pytest
+
+from annotate_clips import sensor_contact, write_clip
+from conftest import REPO_ROOT, SHARED_DIR
+from surgsync.annotate.document import AnnotationDocument, LabelError
+from surgsync.annotate.labels import (CONTACT_TRACKS, GESTURE_TRACKS, PHASE_TRACK, STEP_TRACK, runs)
+from surgsync.annotate.playback import Playback, frame_period_ns
+from surgsync.annotate.store import AnnotationStore
+from surgsync.annotate.vocabulary import (DEFAULT_VOCABULARY_PATH, VocabularyError, load_vocabulary,
+                                          parse_vocabulary)
+from surgsync.clip import RawClip, validate_clip
+
+VOCABULARY = load_vocabulary()
+RELEASED = SHARED_DIR / "data" / "workflow_description.json"
+
+
+def ids_of(doc):
+    return {pid: (sorted(body.get("step", {})), sorted(body.get("gesture", {})))
+            for pid, body in doc["phases"].items()}
+
+
+@pytest.mark.skipif(not RELEASED.exists(), reason="needs ../shared/data/workflow_description.json")
+def test_shipped_vocabulary_has_the_released_ids_in_its_own_words():
+    released = json.loads(RELEASED.read_text())
+    shipped = json.loads(DEFAULT_VOCABULARY_PATH.read_text())
+    assert ids_of(shipped) == ids_of(released)
+    assert shipped["_task_routing"] == released["_task_routing"]
+    for pid, body in released["phases"].items():
+        assert shipped["phases"][pid]["description"] != body["description"]
+        for key in ("step", "gesture"):
+            for item, text in body.get(key, {}).items():
+                assert shipped["phases"][pid][key][item] != text, (pid, key, item)
+
+
+def test_vocabulary_keeps_leading_zeros_and_rejects_bad_shapes(tmp_path):
+    assert "00" in VOCABULARY.steps_for("1") and "0" not in VOCABULARY.steps_for("1")
+    assert VOCABULARY.task_of_phase("3") == "peg_transfer" and VOCABULARY.task_of_phase("0") is None
+    with pytest.raises(VocabularyError, match="no non-empty 'phases'"):
+        parse_vocabulary({"phase": {}})
+    with pytest.raises(VocabularyError, match="'step' must map id strings"):
+        parse_vocabulary({"phases": {"1": {"description": "x", "step": {"1": 3}}}})
+    bad = tmp_path / "v.json"
+    bad.write_text("{")
+    with pytest.raises(VocabularyError, match="cannot read vocabulary"):
+        load_vocabulary(bad)
+
+
+def test_runs_are_maximal_and_inclusive():
+    assert runs([None, None, "1", "1", "2"]) == [(0, 1, None), (2, 3, "1"), (4, 4, "2")]
+    assert runs([]) == []
+
+
+def test_steps_and_gestures_offered_are_those_of_the_phase_and_undo_restores():
+    doc = AnnotationDocument(10, VOCABULARY)
+    assert doc.valid_ids("step", 0, 3) == {}
+    with pytest.raises(LabelError, match="label the phase"):
+        doc.set_label(STEP_TRACK, 0, 3, "11")
+    assert doc.set_label(PHASE_TRACK, 0, 5, "1")
+    assert list(doc.valid_ids("step", 0, 5)) == list(VOCABULARY.steps_for("1"))
+    doc.set_label(STEP_TRACK, 2, 4, "12")
+    doc.set_label(GESTURE_TRACKS[0], 2, 3, "6")
+    with pytest.raises(LabelError, match="not valid in phase '1'"):
+        doc.set_label(STEP_TRACK, 0, 1, "31")
+    # a new phase clears the steps/gestures it does not allow, in the same (undoable) edit
+    doc.set_label(PHASE_TRACK, 3, 3, "3")
+    assert doc.values(STEP_TRACK)[2:5] == ["12", None, "12"]
+    assert doc.values(GESTURE_TRACKS[0])[2:4] == ["6", None]
+    assert doc.valid_ids("step", 2, 3) == {}   # phases 1 and 3 share no step id
+    assert doc.undo().startswith("phase 3")
+    assert doc.values(STEP_TRACK)[2:5] == ["12", "12", "12"] and doc.value(GESTURE_TRACKS[0], 3) == "6"
+    assert doc.redo().startswith("phase 3") and doc.value(STEP_TRACK, 3) is None
+    assert not doc.set_label(PHASE_TRACK, 3, 3, "3")  # no change, no edit
+
+
+def test_toggle_contact_over_a_range():
+    doc = AnnotationDocument(6, VOCABULARY, values={"contact.PSM1": [0, 1, 1, 0, 0, 0]})
+    doc.toggle_contact("PSM1", 1, 2)
+    assert doc.values(CONTACT_TRACKS[0]) == [0, 0, 0, 0, 0, 0]
+    doc.toggle_contact("PSM1", 0, 3)
+    assert doc.values(CONTACT_TRACKS[0]) == [1, 1, 1, 1, 0, 0]
+    doc.undo()
+    doc.undo()
+    assert doc.values(CONTACT_TRACKS[0]) == [0, 1, 1, 0, 0, 0] and not doc.can_undo
+
+
+def test_meta_fields_take_released_vocabulary_and_ranges():
+    doc = AnnotationDocument(50, VOCABULARY)
+    doc.set_meta("operator_skill_level", "Expert")
+    doc.set_meta("tool.PSM2", "Curved_Scissors")
+    with pytest.raises(LabelError, match="not in the released vocabulary"):
+        doc.set_meta("case_type", "Porcine")
+    doc.add_meta_range("failure", 30, 20)
+    doc.add_meta_range("recovery", 31, 40)
+    assert doc.meta["failure"] == [[20, 30]] and doc.meta["tool"] == {"PSM1": None, "PSM2": "Curved_Scissors"}
+    assert doc.remove_meta_range("failure", 25) and doc.meta["failure"] == []
+    doc.undo()
+    assert doc.meta["failure"] == [[20, 30]]
+
+
+def test_save_writes_changed_frames_and_keeps_the_sensor_labels_once(tmp_path):
+    clip = write_clip(tmp_path, frames=12)
+    store = AnnotationStore.load(clip, VOCABULARY)
+    assert store.problems == [] and not store.has_unsaved_changes
+    store.document.toggle_contact("PSM1", 5, 6)        # sensor said contact, the annotator says none
+    store.document.set_label(PHASE_TRACK, 0, 11, "3")
+    store.document.set_label(STEP_TRACK, 0, 4, "31")
+    written = store.save()
+    assert written == {"contact_detection": 2, "phase": 12, "step": 5}
+    raw = RawClip(clip)
+    assert [raw.contact(i)["PSM1"] for i in range(12)] == [0] * 7 + [1, 1, 1, 0, 0]
+    backup = clip / "annotation/contact_detection_sensor"
+    assert sorted(int(p.stem) for p in backup.iterdir()) == list(range(12))
+    assert all(json.loads((backup / f"{i}.json").read_text()) == sensor_contact(i) for i in range(12))
+    assert validate_clip(clip) == []
+    # a second correction leaves the sensor backup as it was
+    store.document.toggle_contact("PSM2", 0, 0)
+    assert store.save() == {"contact_detection": 1}
+    assert json.loads((backup / "0.json").read_text()) == {"PSM1": 0, "PSM2": 0}
+    assert store.save() == {}
+
+
+def test_malformed_files_are_reported_read_only_and_left_untouched(tmp_path):
+    clip = write_clip(tmp_path, frames=8)
+    bad = clip / "annotation/phase/3.json"
+    bad.write_text('{"phase": "None"}')
+    (clip / "annotation/step/6.json").unlink()
+    store = AnnotationStore.load(clip, VOCABULARY)
+    text = "\n".join(str(p) for p in store.problems)
+    assert "annotation/phase: 1 malformed (3.json:" in text and "'None'" in text
+    assert "annotation/step: 1 missing (6.json is missing)" in text
+    assert store.unreadable_kinds() == ["phase", "step"]
+    with pytest.raises(LabelError, match="could not be read"):
+        store.document.set_label(PHASE_TRACK, 0, 1, "1")
+    store.document.toggle_contact("PSM2", 0, 1)
+    assert store.save() == {"contact_detection": 2}
+    assert bad.read_text() == '{"phase": "None"}' and not (clip / "annotation/step/6.json").exists()
+    # started empty: the unreadable file is copied aside before the new labels replace it
+    store.start_empty("phase")
+    store.document.set_label(PHASE_TRACK, 0, 7, "2")
+    assert store.save()["phase"] == 8
+    assert json.loads(bad.read_text()) == {"phase": "2"}
+    assert (clip / "annotation/unreadable/phase/3.json").read_text() == '{"phase": "None"}'
+
+
+def test_missing_meta_data_is_a_problem_until_started_empty(tmp_path):
+    clip = write_clip(tmp_path, frames=3)
+    (clip / "meta_data.json").write_text('{"operator_skill_level": "Guru"}')
+    store = AnnotationStore.load(clip, VOCABULARY)
+    assert [str(p) for p in store.problems] == [
+        "meta_data.json: skill level 'Guru' is not in the released vocabulary "
+        "['Expert', 'Intermediate', 'Novice', 'Others']"]
+    store.document.meta["case_type"] = "Clinical"  # what a buggy caller might do: still not written
+    assert store.save() == {} and "Guru" in (clip / "meta_data.json").read_text()
+    store.start_empty("meta_data")
+    store.document.set_meta("case_type", "Clinical")
+    assert store.save() == {"meta_data": 1}
+    assert json.loads((clip / "meta_data.json").read_text())["case_type"] == "Clinical"
+
+
+def test_playback_speed_and_clamping(tmp_path):
+    clip = RawClip(write_clip(tmp_path, frames=5, images=False))
+    period_ns = frame_period_ns(clip)
+    assert period_ns == 33_333_333
+    playback = Playback(len(clip), period_ns)
+    assert playback.interval_ms() == 33
+    playback.set_speed(2.0)
+    assert playback.interval_ms() == 17
+    playback.set_speed(0.5)
+    assert playback.interval_ms() == 67
+    assert playback.step(-3) == 0 and playback.step(99) == 4 and playback.at_end()
+    with pytest.raises(ValueError):
+        playback.set_speed(4.0)

@@ -1,0 +1,64 @@
+# surgsync post-collection toolbox: `process.py <clip>` (python3 -m surgsync.process).
+# Every stage parameter with its default; a --config file overrides any subset of these keys.
+# Outputs go to <clip>/preprocess/<stage>/; the raw clip files are never modified.
+
+stages: [rectify, reproject, depth, flow, quality]  # stages run when --stages is not given
+workers: 2                   # frame worker processes; 1 runs every frame in the calling process
+max_tasks_per_worker: 200    # a worker process is replaced after this many frames (bounds memory)
+progress: true               # one tqdm progress bar per stage (on stderr)
+
+rectify:
+  alpha: 0.0                 # stereoRectify free scaling: 0 keeps only valid pixels, 1 keeps all
+  target_size: null          # [width, height] of the rectified images; null keeps the calibrated size
+  interpolation: linear      # remap interpolation: nearest | linear | cubic | area | lanczos4
+  png_compression: 1         # PNG compression level of the rectified images (0-9)
+
+reproject:
+  arms: [PSM1, PSM2]         # PSMs projected; each needs <ARM>-registration-*.json in hand_eye_calibration/
+  cameras: [left, right]     # cameras the tips are projected into
+  image_space: raw           # raw: calibrated cameras with distortion; rectified: P1/P2 of the rectify stage
+  pose_topic: local_measured_cp  # kinematic pose of the tool tip in the PSM base frame (or measured_cp)
+  tip_offset_m: [0.0, 0.0, 0.0]  # projected point in the tip frame (e.g. back towards the yaw link)
+  sigma_px: [10.0, 10.0]     # heatmap sigma_x, sigma_y in pixels: G = exp(-(dx^2/sx^2 + dy^2/sy^2))
+  min_depth_m: 0.001         # a tip nearer than this along the optical axis is flagged behind the camera
+  ecm_motion: none           # none: registration holds for the whole clip; relative: it was taken at the
+                             #   ECM pose ecm_reference and the camera moves with the ECM tip
+  ecm_pose_topic: local_measured_cp  # ECM kinematic pose used when ecm_motion is relative
+  ecm_reference: first_frame # first_frame or a 4x4 ECM pose (the pose_topic frame) at registration time
+  ecm_tip_T_camera: null     # 4x4 pose of the left camera in the ECM tip frame; null is identity
+  save_heatmap: true         # heatmap/<i>.png (8-bit, 255 = 1.0)
+  save_attention: true       # attention/<i>.png: heatmap times the grey image
+
+depth:
+  backend: sgbm              # sgbm (OpenCV StereoSGBM, no weights) | learned (user checkpoint)
+  save_visualization: true   # vis/<i>.png colour map of the depth (invalid = black)
+  visualization_range_m: null  # [near, far] of the colour map; null: 2nd-98th percentile per frame
+  sgbm:
+    min_disparity: 0
+    num_disparities: 64      # search range in pixels, a multiple of 16
+    block_size: 5            # odd matching window size
+    uniqueness_ratio: 10
+    speckle_window_size: 100
+    speckle_range: 2
+    disp12_max_diff: 1
+    mode: sgbm               # sgbm | hh | sgbm_3way
+  learned:
+    factory: null            # "module:function" building the model: function(checkpoint, device) returns
+                             #   a callable (left_bgr, right_bgr) -> disparity in pixels (float array)
+    checkpoint: null         # local weights file of that model (none is shipped with surgsync)
+    device: cpu
+
+flow:
+  backend: dis               # dis (OpenCV DIS) | raft (torchvision, needs torch and a local weights file)
+  cameras: [left]            # flow between consecutive frames of each of these cameras
+  dis_preset: medium         # ultrafast | fast | medium
+  min_magnitude_px: 0.5      # magnitude-aware filter: flow shorter than this is set to zero; 0 disables
+  save_visualization: true   # vis/<i>.png HSV colour coding (hue = direction, value = magnitude)
+  visualization_max_px: null # magnitude shown at full brightness; null: per-frame maximum
+  raft:
+    weights: null            # local torchvision RAFT-large state dict (.pth)
+    iterations: 12
+    device: cpu
+
+quality:
+  cameras: [left, right]     # Laplacian-variance sharpness per frame of these cameras

@@ -1,0 +1,81 @@
+"""Helpers every stage shares: the output layout under <clip>/preprocess/, the completion marker,
+image I/O and a per-process cache for things a worker builds once (rectification maps, models)."""
+from __future__ import annotations
+
+import json
+import pathlib
+from typing import Any, Callable, Dict
+
+import cv2
+import numpy as np
+
+from ..clip.io import atomic_write_bytes, atomic_write_json, read_json
+from .errors import ProcessError, StageInputError
+
+PREPROCESS_FOLDER = "preprocess"
+#: Written last by a stage that finished; readers trust a stage folder only when it holds this file.
+COMPLETE_MARKER = ".complete.json"
+
+_process_cache: Dict[Any, Any] = {}
+
+
+def stage_dir(clip_path, stage: str) -> pathlib.Path:
+    return pathlib.Path(clip_path) / PREPROCESS_FOLDER / stage
+
+
+def read_marker(clip_path, stage: str):
+    """The completion record of a finished stage, or None when the stage has not finished."""
+    path = stage_dir(clip_path, stage) / COMPLETE_MARKER
+    return read_json(path) if path.is_file() else None
+
+
+def write_marker(clip_path, stage: str, record: Dict[str, Any]) -> None:
+    atomic_write_json(stage_dir(clip_path, stage) / COMPLETE_MARKER, record, fsync=True)
+
+
+def require_finished(clip_path, stage: str, needed_by: str) -> pathlib.Path:
+    folder = stage_dir(clip_path, stage)
+    if read_marker(clip_path, stage) is None:
+        raise StageInputError(f"the {needed_by} stage needs the finished {stage} stage; run with --stages {stage},{needed_by}")
+    return folder
+
+
+def frame_file(folder: pathlib.Path, index: int, suffix: str) -> pathlib.Path:
+    folder.mkdir(parents=True, exist_ok=True)
+    return folder / f"{int(index)}{suffix}"
+
+
+def write_png(path: pathlib.Path, image: np.ndarray, compression: int = 1) -> None:
+    ok, buffer = cv2.imencode(".png", image, [cv2.IMWRITE_PNG_COMPRESSION, int(compression)])
+    if not ok:
+        raise ProcessError(f"PNG encoding failed for {path}")
+    atomic_write_bytes(path, buffer.tobytes(), fsync=False)
+
+
+def write_npy(path: pathlib.Path, array: np.ndarray) -> None:
+    tmp = path.with_name(f".{path.name}.tmp")
+    with open(tmp, "wb") as handle:
+        np.save(handle, array)
+    tmp.replace(path)
+
+
+def read_image(path: pathlib.Path) -> np.ndarray:
+    image = cv2.imread(str(path), cv2.IMREAD_COLOR)
+    if image is None:
+        raise ProcessError(f"cannot read image {path}")
+    return image
+
+
+def to_gray(image: np.ndarray) -> np.ndarray:
+    return image if image.ndim == 2 else cv2.cvtColor(image, cv2.COLOR_BGR2GRAY)
+
+
+def cached(key: Any, build: Callable[[], Any]) -> Any:
+    """Build once per process: a pool worker reuses maps and models over all of its frames."""
+    if key not in _process_cache:
+        _process_cache[key] = build()
+    return _process_cache[key]
+
+
+def write_summary(folder: pathlib.Path, name: str, summary: Dict[str, Any]) -> None:
+    atomic_write_bytes(folder / name, json.dumps(summary, indent=1, allow_nan=False).encode(), fsync=False)

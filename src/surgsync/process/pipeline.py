@@ -1,0 +1,156 @@
+"""``process.py``: run the toolbox stages over a clip or every clip of a data root.
+
+    python3 -m surgsync.process <clip> [--config FILE] [--stages rectify,depth] [--force] [--workers N]
+    python3 -m surgsync.process --all <data_root> [--scheduler tcp://host:8786]
+
+Outputs go to ``<clip>/preprocess/<stage>/``; a stage folder is complete once its marker
+(``.complete.json``, written last) exists, and a complete stage is skipped unless ``--force``.
+"""
+from __future__ import annotations
+
+import argparse
+import datetime
+import logging
+import pathlib
+import shutil
+import sys
+from typing import Any, Dict, List, Optional, Sequence
+
+from tqdm import tqdm
+
+from ..clip import RawClip, schema
+from ..clip.errors import ClipError
+from . import depth, flow, quality, rectify, reproject
+from .common import read_marker, stage_dir, write_marker
+from .config import load_config
+from .errors import ConfigError, StageInputError
+from .executor import run_tasks
+
+#: Every stage, in the order they run (a stage comes after the stages it reads).
+STAGES = {module.NAME: module for module in (rectify, reproject, depth, flow, quality)}
+
+log = logging.getLogger("surgsync.process")
+
+
+def parse_stages(text: Optional[str], config: Dict[str, Any]) -> List[str]:
+    names = [s.strip() for s in text.split(",") if s.strip()] if text else list(config["stages"])
+    unknown = [n for n in names if n not in STAGES]
+    if unknown or not names:
+        raise ConfigError(f"unknown stage(s) {unknown}; choose from {','.join(STAGES)}")
+    return names
+
+
+def stages_to_run(clip_path: pathlib.Path, requested: Sequence[str]) -> List[str]:
+    """The requested stages plus any unfinished prerequisite, in pipeline order."""
+    wanted = set(requested)
+    for name in requested:
+        for needed in STAGES[name].PREREQUISITES:
+            if read_marker(clip_path, needed) is None:
+                wanted.add(needed)
+    return [name for name in STAGES if name in wanted]
+
+
+def find_clips(data_root) -> List[pathlib.Path]:
+    """Clips of a data root: ``<data_root>/<online*|offline*>/<integer>/``, numerically sorted."""
+    root = pathlib.Path(data_root)
+    if not root.is_dir():
+        raise ClipError(f"data root {root} is not a folder")
+    clips = []
+    for dataset in sorted(p for p in root.iterdir() if p.is_dir()):
+        if dataset.name.startswith(tuple(v.value for v in schema.Variant)):
+            clips += sorted((p for p in dataset.iterdir() if p.is_dir() and p.name.isdigit()),
+                            key=lambda p: int(p.name))
+    return clips
+
+
+def run_stage(clip: RawClip, name: str, config: Dict[str, Any], force: bool = False,
+              scheduler: Any = None) -> Dict[str, Any]:
+    """Run one stage on one clip; returns its completion record (or the existing one if skipped)."""
+    section = config[name]
+    marker = read_marker(clip.path, name)
+    if marker is not None and not force:
+        note = "" if marker.get("config") == section else " (with other parameters: pass --force to redo)"
+        log.info("%s: %s already done%s, skipped", clip.path, name, note)
+        return dict(marker, skipped=True)
+    out_dir = stage_dir(clip.path, name)
+    plan = STAGES[name].plan(clip, section, out_dir)  # checks the inputs before anything is removed
+    if out_dir.exists():
+        shutil.rmtree(out_dir)
+    out_dir.mkdir(parents=True)
+    results = {}
+    bar = tqdm(total=len(plan.tasks), desc=f"{clip.path.parent.name}/{clip.path.name} {name}", unit="frame",
+               disable=not config["progress"], file=sys.stderr, leave=False)
+    with bar:
+        for task, result in run_tasks(plan.function, plan.context, plan.tasks, workers=int(config["workers"]),
+                                      max_tasks_per_worker=int(config["max_tasks_per_worker"]),
+                                      scheduler=scheduler):
+            results[task] = result
+            bar.update(1)
+    record = {"stage": name, "frames": len(plan.tasks), "config": section, "summary": plan.finish(results),
+              "finished_utc": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")}
+    write_marker(clip.path, name, record)
+    log.info("%s: %s done (%d tasks) -> %s", clip.path, name, len(plan.tasks), out_dir)
+    return dict(record, skipped=False)
+
+
+def process_clip(clip_path, config: Dict[str, Any], stages: Sequence[str], force: bool = False,
+                 scheduler: Any = None) -> Dict[str, Dict[str, Any]]:
+    clip = RawClip(clip_path)
+    if clip.in_progress:
+        raise StageInputError(f"still being recorded ({schema.IN_PROGRESS_MARKER} exists); "
+                              "process it once the recorder has finished")
+    if not clip.indices:
+        raise StageInputError("has no frames (time_syn/ and image/left/ are empty)")
+    return {name: run_stage(clip, name, config, force=force, scheduler=scheduler)
+            for name in stages_to_run(clip.path, stages)}
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="process.py", description=__doc__.split("\n\n")[0])
+    parser.add_argument("clip", nargs="?", help="clip folder <data_root>/<dataset>/<index>")
+    parser.add_argument("--all", metavar="DATA_ROOT", help="process every clip of this data root")
+    parser.add_argument("--config", type=pathlib.Path, help="YAML overriding config/process.yaml")
+    parser.add_argument("--stages", help=f"comma-separated subset of {','.join(STAGES)}")
+    parser.add_argument("--force", action="store_true", help="redo stages that already finished")
+    parser.add_argument("--workers", type=int, help="worker processes (overrides the config's workers)")
+    parser.add_argument("--scheduler", help="dask.distributed scheduler address (tcp://host:8786)")
+    parser.add_argument("--quiet", action="store_true", help="no progress bars, warnings only")
+    return parser
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if (args.clip is None) == (args.all is None):
+        parser.error("give either a clip folder or --all <data_root>")
+    logging.basicConfig(format="process: %(message)s", level=logging.WARNING if args.quiet else logging.INFO)
+    try:
+        overrides = {}
+        if args.workers is not None:
+            if args.workers < 1:
+                raise ConfigError("--workers must be at least 1")
+            overrides["workers"] = args.workers
+        if args.quiet:
+            overrides["progress"] = False
+        config = load_config(args.config, overrides)
+        stages = parse_stages(args.stages, config)
+        clips = [pathlib.Path(args.clip)] if args.clip else find_clips(args.all)
+        if args.all and not clips:
+            raise ClipError(f"no clips under {args.all} (expected <data_root>/<online*|offline*>/<index>/)")
+    except ClipError as err:
+        print(f"process: error: {err}", file=sys.stderr)
+        return 2
+    failed = 0
+    for clip_path in clips:
+        try:
+            process_clip(clip_path, config, stages, force=args.force, scheduler=args.scheduler)
+        except ClipError as err:  # ProcessError and the clip reader's errors: one line per clip
+            print(f"process: error: {clip_path}: {err}", file=sys.stderr)
+            failed += 1
+        except KeyboardInterrupt:
+            print("process: interrupted; unfinished stages have no completion marker and will be redone",
+                  file=sys.stderr)
+            return 130
+    if len(clips) > 1:
+        log.info("%d of %d clips processed", len(clips) - failed, len(clips))
+    return 1 if failed else 0

@@ -6,6 +6,7 @@ find_package(nlohmann_json 3 REQUIRED)
 add_library(surgsync_offline
   src/offline/camera_recorder.cpp
   src/offline/json_lines_writer.cpp
+  src/offline/kinematic_stream_log.cpp
   src/offline/posix_file.cpp
   src/offline/raw_kinematics_writer.cpp
   src/offline/video_encoder.cpp)
@@ -21,3 +22,13 @@ if(CATKIN_ENABLE_TESTING)
     target_link_libraries(test_raw_logger_lib surgsync_offline ${GTEST_MAIN_LIBRARIES})
   endif()
 endif()
+
+# The node class (ROS side) and the thin executable.
+add_library(surgsync_raw_logger src/offline/raw_logger.cpp)
+target_link_libraries(surgsync_raw_logger PUBLIC surgsync_offline surgsync_recorder_common ${catkin_LIBRARIES})
+add_dependencies(surgsync_raw_logger ${catkin_EXPORTED_TARGETS})
+add_executable(raw_logger nodes/raw_logger.cpp)
+target_link_libraries(raw_logger surgsync_raw_logger)
+install(TARGETS raw_logger surgsync_offline surgsync_raw_logger
+  RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION}
+  LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})

@@ -1,0 +1,60 @@
+// One kinematic or contact topic of the raw logger: converts plain samples to log records and owns
+// the topic's RawKinematicsWriter, created at the first sample (joint counts come from it).
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "surgsync/offline/raw_kinematics_writer.h"
+#include "surgsync/recorder/samples.h"
+
+namespace surgsync {
+namespace offline {
+
+// Record values of a sample in the layout's group order; entries the message lacks are NaN.
+// Returns false (values still filled) when the sample's lengths differ from the layout.
+bool kinematicRecordValues(const recorder::KinematicSample& sample, const KinLogLayout& layout,
+                           std::vector<double>* values);
+// The joint count a JointState sample implies (the longest of position/velocity/effort).
+uint32_t jointCountOf(const recorder::KinematicSample& sample);
+
+struct KinematicStreamStats {
+  uint64_t samples = 0;
+  uint64_t bytes = 0;
+  uint64_t length_mismatches = 0;
+  int64_t first_stamp_ns = 0;
+  int64_t last_stamp_ns = 0;
+};
+
+class KinematicStreamLog {
+ public:
+  KinematicStreamLog(std::string path, std::string topic, KinMessageType type, int64_t flush_period_ns);
+
+  // Thread-safe. Returns false when the sample's lengths did not match the log's layout (the
+  // caller warns, throttled); the record is written either way.
+  bool append(const recorder::KinematicSample& sample, int64_t now_ns);
+  bool append(const recorder::ContactSample& sample, int64_t now_ns);
+  void flush();
+  void close();
+  KinematicStreamStats stats() const;
+  const std::string& path() const { return path_; }
+
+ private:
+  RawKinematicsWriter& writerFor(uint32_t joint_count);
+
+  std::string path_;
+  std::string topic_;
+  KinMessageType type_;
+  int64_t flush_period_ns_;
+  mutable std::mutex mutex_;
+  std::unique_ptr<RawKinematicsWriter> writer_;
+  KinLogLayout layout_{KinMessageType::Contact, {}};  // valid once writer_ exists
+  std::vector<double> values_;
+  uint64_t length_mismatches_ = 0;
+};
+
+}  // namespace offline
+}  // namespace surgsync

@@ -1,0 +1,88 @@
+// The offline raw logger node: every frame of every camera into one video per camera (encoded off
+// the callback threads), every kinematic/contact sample into one binary log per topic, plus the
+// meta files of docs/raw_log_format.md. Parameters: config/recorder.yaml (shared) and
+// config/raw_logger.yaml.
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+#include <ros/ros.h>
+
+#include "surgsync/offline/camera_recorder.h"
+#include "surgsync/offline/kinematic_stream_log.h"
+#include "surgsync/recorder/recorder_config.h"
+#include "surgsync/recorder/subscriber_set.h"
+
+namespace surgsync {
+namespace offline {
+
+struct RawLoggerOptions {
+  VideoEncoderOptions encoder;   // codec, jpeg_quality
+  int queue_size = 30;           // frames per camera waiting for the encoder
+  double flush_period_ms = 100;  // kinematic logs reach the kernel at least this often
+  double container_fps = 60.0;   // ffv1 container header only; stamps come from the timetable
+  double status_period_s = 5.0;  // a status line this often while recording (0: never)
+};
+
+class RawLogger {
+ public:
+  RawLogger(ros::NodeHandle nh, ros::NodeHandle private_nh);
+  ~RawLogger();
+
+  // Reads and validates every parameter; false after one ROS_FATAL line naming the problem.
+  bool configure();
+  // Creates <data_root>/offline_raw/<n>/, writes the start files and subscribes.
+  bool start();
+  // Called periodically by the node's loop: one status line per status_period_s.
+  void logStatus();
+  const RawLoggerOptions& options() const { return options_; }
+  const recorder::RecorderConfig& config() const { return config_; }
+  // Unsubscribes, drains the encoders, closes every file, writes the end files and the report.
+  // Returns the report (also written to meta/recording_report.json and printed).
+  nlohmann::json stop(const std::string& reason);
+
+ private:
+  struct CameraStream;
+  void onKinematic(const recorder::StreamSpec& spec, recorder::KinematicSample&& sample);
+  void onContact(const recorder::StreamSpec& spec, recorder::ContactSample&& sample);
+  void onImage(const recorder::StreamSpec& spec, recorder::ImageFrame&& frame);
+  void onCameraInfo(const recorder::StreamSpec& spec, const recorder::CameraCalibration& calibration);
+  void writeCameraInfoFiles();
+  void writeCalibrationFolder();
+  void writeStartFiles();
+  void writeEndFiles();
+  nlohmann::json buildReport(const std::string& reason) const;
+  std::string metaPath(const std::string& name) const;
+  void writeJson(const std::string& path, const nlohmann::json& content) const;
+
+  ros::NodeHandle nh_;
+  ros::NodeHandle private_nh_;
+  recorder::RecorderConfig config_;
+  RawLoggerOptions options_;
+  std::string raw_dir_;
+  std::vector<recorder::StreamSpec> streams_;
+  std::map<int, std::unique_ptr<KinematicStreamLog>> kinematic_logs_;  // by stream index
+  std::map<int, std::unique_ptr<CameraRecorder>> camera_recorders_;    // by stream index
+  std::unique_ptr<recorder::SubscriberSet> subscribers_;
+  ros::WallTimer flush_timer_;
+  mutable std::mutex calibration_mutex_;
+  std::map<std::string, recorder::CameraCalibration> camera_infos_;  // by camera name
+  int64_t start_ns_ = 0;
+  int64_t start_wall_ns_ = 0;
+  int64_t last_status_wall_ns_ = 0;
+  bool stopped_ = false;
+};
+
+// meta_data.json fields (raw-clip-format.md) from the launch args; "" becomes null.
+nlohmann::json metaDataJson(const recorder::MetaData& meta);
+// Any ROS parameter tree as JSON (for meta/config.json).
+nlohmann::json xmlRpcToJson(XmlRpc::XmlRpcValue& value);
+
+}  // namespace offline
+}  // namespace surgsync

@@ -1,0 +1,497 @@
+#include "surgsync/offline/raw_logger.h"
+
+#include <sys/resource.h>
+#include <sys/stat.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstring>
+#include <chrono>
+#include <cmath>
+#include <sstream>
+
+#include "surgsync/offline/json_lines_writer.h"
+#include "surgsync/recorder/calibration_io.h"
+#include "surgsync/recorder/conversions.h"
+#include "surgsync/recorder/file_io.h"
+#include "surgsync/recorder/time_units.h"
+
+namespace surgsync {
+namespace offline {
+
+using recorder::SampleKind;
+using recorder::StreamSpec;
+
+namespace {
+
+constexpr const char* kRawDataset = "offline_raw";
+
+int64_t wallNowNs() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+int64_t rosNowNs() { return recorder::rosTimeToNs(ros::Time::now()); }
+
+nlohmann::json stampJson(int64_t ns) {
+  const recorder::SecNsec split = recorder::splitNs(ns);
+  return {{"sec", split.sec}, {"nsec", split.nsec}};
+}
+
+// Rate from the span of stamps: (n - 1) intervals over last - first.
+double rateHz(uint64_t count, int64_t first_ns, int64_t last_ns) {
+  if (count < 2 || last_ns <= first_ns) return 0.0;
+  return static_cast<double>(count - 1) / recorder::nsToSec(last_ns - first_ns);
+}
+
+const char* kindName(SampleKind kind) {
+  switch (kind) {
+    case SampleKind::kJointState:
+      return "joint_state";
+    case SampleKind::kPose:
+      return "pose";
+    case SampleKind::kTwist:
+      return "twist";
+    case SampleKind::kImage:
+      return "image";
+    case SampleKind::kContact:
+      return "contact";
+  }
+  return "unknown";
+}
+
+KinMessageType kinMessageTypeOf(SampleKind kind) {
+  switch (kind) {
+    case SampleKind::kJointState:
+      return KinMessageType::JointState;
+    case SampleKind::kPose:
+      return KinMessageType::Pose;
+    case SampleKind::kTwist:
+      return KinMessageType::Twist;
+    default:
+      return KinMessageType::Contact;
+  }
+}
+
+// "jaw/measured_js" -> "jaw_measured_js": the key of surgsync.clip.schema.KINEMATIC_TOPICS.
+std::string clipTopicOf(const StreamSpec& spec) {
+  if (spec.camera_row) return spec.camera_row->name;
+  if (!spec.arm_row) return spec.kind == SampleKind::kContact ? "contact" : "";
+  std::string key = spec.arm_row->topic_suffix;
+  std::replace(key.begin(), key.end(), '/', '_');
+  return key;
+}
+
+std::string kinFileOf(const StreamSpec& spec) { return "kin/" + spec.file_stem + ".bin"; }
+
+double cpuSeconds() {
+  struct rusage usage;
+  getrusage(RUSAGE_SELF, &usage);
+  return usage.ru_utime.tv_sec + usage.ru_stime.tv_sec + 1e-6 * (usage.ru_utime.tv_usec + usage.ru_stime.tv_usec);
+}
+
+bool makeDir(const std::string& path) { return ::mkdir(path.c_str(), 0755) == 0 || errno == EEXIST; }
+
+nlohmann::json nullIfEmpty(const std::string& text) { return text.empty() ? nlohmann::json() : nlohmann::json(text); }
+
+}  // namespace
+
+nlohmann::json metaDataJson(const recorder::MetaData& meta) {
+  nlohmann::json tools = nlohmann::json::object();
+  for (const char* psm : {"PSM1", "PSM2"}) {
+    const auto it = meta.tools.find(psm);
+    tools[psm] = it == meta.tools.end() ? nlohmann::json() : nullIfEmpty(it->second);
+  }
+  return {{"user_id", nullIfEmpty(meta.user_id)},
+          {"operator_skill_level", nullIfEmpty(meta.skill_level)},
+          {"case_type", nullIfEmpty(meta.case_type)},
+          {"tool", tools},
+          {"failure", nlohmann::json::array()},
+          {"recovery", nlohmann::json::array()},
+          {"task", nullIfEmpty(meta.task)}};
+}
+
+nlohmann::json xmlRpcToJson(XmlRpc::XmlRpcValue& value) {
+  switch (value.getType()) {
+    case XmlRpc::XmlRpcValue::TypeBoolean:
+      return static_cast<bool>(value);
+    case XmlRpc::XmlRpcValue::TypeInt:
+      return static_cast<int>(value);
+    case XmlRpc::XmlRpcValue::TypeDouble:
+      return static_cast<double>(value);
+    case XmlRpc::XmlRpcValue::TypeString:
+      return static_cast<std::string>(value);
+    case XmlRpc::XmlRpcValue::TypeArray: {
+      nlohmann::json out = nlohmann::json::array();
+      for (int i = 0; i < value.size(); ++i) out.push_back(xmlRpcToJson(value[i]));
+      return out;
+    }
+    case XmlRpc::XmlRpcValue::TypeStruct: {
+      nlohmann::json out = nlohmann::json::object();
+      for (auto& member : value) out[member.first] = xmlRpcToJson(member.second);
+      return out;
+    }
+    default:
+      return nullptr;
+  }
+}
+
+RawLogger::RawLogger(ros::NodeHandle nh, ros::NodeHandle private_nh)
+    : nh_(std::move(nh)), private_nh_(std::move(private_nh)) {}
+
+RawLogger::~RawLogger() {
+  if (!stopped_ && !raw_dir_.empty()) stop("destructor");
+}
+
+bool RawLogger::configure() {
+  std::string error;
+  if (!recorder::readRecorderConfig(private_nh_, &config_, &error)) {
+    ROS_FATAL("%s", error.c_str());
+    return false;
+  }
+  private_nh_.param<std::string>("codec", options_.encoder.codec, options_.encoder.codec);
+  private_nh_.param("jpeg_quality", options_.encoder.jpeg_quality, options_.encoder.jpeg_quality);
+  private_nh_.param("queue_size", options_.queue_size, options_.queue_size);
+  private_nh_.param("flush_period_ms", options_.flush_period_ms, options_.flush_period_ms);
+  private_nh_.param("container_fps", options_.container_fps, options_.container_fps);
+  private_nh_.param("status_period", options_.status_period_s, options_.status_period_s);
+  if (!findVideoCodec(options_.encoder.codec)) {
+    ROS_FATAL("~codec '%s' is unknown: use one of %s", options_.encoder.codec.c_str(), videoCodecNames().c_str());
+    return false;
+  }
+  if (options_.encoder.jpeg_quality < 1 || options_.encoder.jpeg_quality > 100) {
+    ROS_FATAL("~jpeg_quality must be in 1..100, got %d", options_.encoder.jpeg_quality);
+    return false;
+  }
+  if (options_.queue_size < 1) {
+    ROS_FATAL("~queue_size must be at least 1 frame, got %d", options_.queue_size);
+    return false;
+  }
+  if (!(options_.flush_period_ms > 0.0 && options_.flush_period_ms <= 100.0)) {
+    ROS_FATAL("~flush_period_ms must be in (0, 100] (kinematic logs are flushed at least every 100 ms), got %g",
+              options_.flush_period_ms);
+    return false;
+  }
+  if (!(options_.container_fps > 0.0)) {
+    ROS_FATAL("~container_fps must be positive, got %g", options_.container_fps);
+    return false;
+  }
+  if (options_.status_period_s < 0.0) {
+    ROS_FATAL("~status_period must be >= 0 s (0: no status lines), got %g", options_.status_period_s);
+    return false;
+  }
+  // The defaults that matter are written back, so `rosparam get` and meta/config.json show them.
+  private_nh_.setParam("codec", options_.encoder.codec);
+  private_nh_.setParam("queue_size", options_.queue_size);
+  private_nh_.setParam("flush_period_ms", options_.flush_period_ms);
+  return true;
+}
+
+bool RawLogger::start() {
+  std::string error;
+  const std::string parent = config_.data_root + "/" + kRawDataset;
+  if (!makeDir(config_.data_root) || !makeDir(parent)) {
+    ROS_FATAL("cannot create %s: %s (set ~data_root to a writable folder)", parent.c_str(), std::strerror(errno));
+    return false;
+  }
+  raw_dir_ = recorder::createNextIndexedDir(parent, &error);
+  if (raw_dir_.empty()) {
+    ROS_FATAL("%s", error.c_str());
+    return false;
+  }
+  for (const char* folder : {"kin", "meta", "camera_info", "camera_calibration", "hand_eye_calibration"}) {
+    makeDir(raw_dir_ + "/" + folder);
+  }
+  streams_ = recorder::buildStreams(config_.streams);
+  const int64_t flush_period_ns = recorder::msToNs(options_.flush_period_ms);
+  try {
+    for (const StreamSpec& spec : streams_) {
+      if (spec.kind == SampleKind::kImage) {
+        const VideoCodecInfo codec = *findVideoCodec(options_.encoder.codec);
+        const std::string stem = spec.camera_row->raw_video_stem;
+        CameraRecorderOptions camera;
+        camera.camera = stem;
+        camera.video_path = raw_dir_ + "/" + stem + codec.extension;
+        camera.timetable_path = metaPath(stem + "_timetable.json");
+        camera.dropped_path = metaPath(stem + "_dropped.json");
+        camera.encoder = options_.encoder;
+        camera.nominal_fps = options_.container_fps;
+        camera.queue_capacity = static_cast<size_t>(options_.queue_size);
+        const std::string topic = spec.topic;
+        camera_recorders_[spec.index] = std::make_unique<CameraRecorder>(
+            camera,
+            [topic](const std::string&, FrameDropReason reason, int64_t stamp_ns, uint64_t dropped_so_far) {
+              ROS_WARN_THROTTLE(1.0, "%s: frame stamped %.6f s dropped (%s); %llu dropped so far", topic.c_str(),
+                                recorder::nsToSec(stamp_ns), frameDropReasonName(reason),
+                                static_cast<unsigned long long>(dropped_so_far));
+            },
+            [topic](const std::string&, const std::string& message) {
+              ROS_ERROR("%s: video encoder failed, the camera's further frames are dropped: %s", topic.c_str(),
+                        message.c_str());
+            });
+      } else {
+        kinematic_logs_[spec.index] = std::make_unique<KinematicStreamLog>(
+            raw_dir_ + "/" + kinFileOf(spec), spec.topic, kinMessageTypeOf(spec.kind), flush_period_ns);
+      }
+    }
+    writeStartFiles();
+  } catch (const std::exception& exception) {
+    ROS_FATAL("cannot set up the raw log in %s: %s", raw_dir_.c_str(), exception.what());
+    return false;
+  }
+  if (!config_.hand_eye_dir.empty() &&
+      recorder::copyFilesWithSuffix(config_.hand_eye_dir, raw_dir_ + "/hand_eye_calibration", ".json", &error) < 0) {
+    ROS_ERROR("hand-eye files not copied: %s", error.c_str());
+  }
+
+  recorder::SubscriberCallbacks callbacks;
+  callbacks.on_kinematic = [this](const StreamSpec& spec, recorder::KinematicSample&& sample) {
+    onKinematic(spec, std::move(sample));
+  };
+  callbacks.on_contact = [this](const StreamSpec& spec, recorder::ContactSample&& sample) {
+    onContact(spec, std::move(sample));
+  };
+  callbacks.on_image = [this](const StreamSpec& spec, recorder::ImageFrame&& frame) { onImage(spec, std::move(frame)); };
+  callbacks.on_camera_info = [this](const StreamSpec& spec, const recorder::CameraCalibration& calibration) {
+    onCameraInfo(spec, calibration);
+  };
+  // Half the flush period: a record waits at most one period before it reaches the kernel.
+  flush_timer_ = nh_.createWallTimer(ros::WallDuration(recorder::nsToSec(flush_period_ns) / 2.0),
+                                     [this](const ros::WallTimerEvent&) {
+                                       for (auto& entry : kinematic_logs_) entry.second->flush();
+                                     });
+  subscribers_ = std::make_unique<recorder::SubscriberSet>(nh_, streams_, callbacks);
+  subscribers_->start(config_.no_data_warning_s);
+  last_status_wall_ns_ = wallNowNs();
+  ROS_INFO("raw logger: recording %zu streams into %s (codec %s)", streams_.size(), raw_dir_.c_str(),
+           options_.encoder.codec.c_str());
+  return true;
+}
+
+void RawLogger::onKinematic(const StreamSpec& spec, recorder::KinematicSample&& sample) {
+  try {
+    if (!kinematic_logs_.at(spec.index)->append(sample, wallNowNs())) {
+      ROS_WARN_THROTTLE(5.0, "%s: message lengths differ from the log's first message (missing values are NaN)",
+                        spec.topic.c_str());
+    }
+  } catch (const std::exception& exception) {
+    ROS_ERROR_THROTTLE(5.0, "%s: sample not logged: %s", spec.topic.c_str(), exception.what());
+  }
+}
+
+void RawLogger::onContact(const StreamSpec& spec, recorder::ContactSample&& sample) {
+  try {
+    kinematic_logs_.at(spec.index)->append(sample, wallNowNs());
+  } catch (const std::exception& exception) {
+    ROS_ERROR_THROTTLE(5.0, "%s: sample not logged: %s", spec.topic.c_str(), exception.what());
+  }
+}
+
+void RawLogger::onImage(const StreamSpec& spec, recorder::ImageFrame&& frame) {
+  camera_recorders_.at(spec.index)->push(std::move(frame));
+}
+
+void RawLogger::onCameraInfo(const StreamSpec& spec, const recorder::CameraCalibration& calibration) {
+  bool first;
+  {
+    std::lock_guard<std::mutex> lock(calibration_mutex_);
+    first = camera_infos_.count(spec.camera_row->name) == 0;
+    camera_infos_[spec.camera_row->name] = calibration;
+  }
+  if (first) writeCameraInfoFiles();  // written at once: a crash keeps them
+}
+
+void RawLogger::writeCameraInfoFiles() {
+  std::lock_guard<std::mutex> lock(calibration_mutex_);
+  std::string error;
+  const auto left = camera_infos_.find("left");
+  for (const auto& entry : camera_infos_) {
+    recorder::StereoExtrinsics extrinsics;  // identity/zeros unless it is the right camera
+    if (entry.first == "right" && left != camera_infos_.end()) {
+      extrinsics = recorder::stereoFromCameraInfo(left->second, entry.second);
+    }
+    const std::string path = raw_dir_ + "/camera_info/" + entry.first + ".yaml";
+    if (!recorder::writeFileAtomic(path, recorder::cameraCalibrationYaml(entry.second, extrinsics), &error)) {
+      ROS_ERROR("%s", error.c_str());
+    }
+  }
+  const auto right = camera_infos_.find("right");
+  if (left != camera_infos_.end() && right != camera_infos_.end()) {
+    const std::string path = raw_dir_ + "/camera_info/stereo_calib_params.json";
+    if (!recorder::writeFileAtomic(path, recorder::stereoCalibParams(left->second, right->second).dump(2), &error)) {
+      ROS_ERROR("%s", error.c_str());
+    }
+  }
+}
+
+void RawLogger::writeCalibrationFolder() {
+  std::string error;
+  const std::string target = raw_dir_ + "/camera_calibration";
+  const std::string source = config_.calibration_dir.empty() ? raw_dir_ + "/camera_info" : config_.calibration_dir;
+  for (const char* suffix : {".yaml", ".json"}) {
+    if (recorder::copyFilesWithSuffix(source, target, suffix, &error) < 0) {
+      ROS_ERROR("calibration files not copied: %s", error.c_str());
+    }
+  }
+}
+
+std::string RawLogger::metaPath(const std::string& name) const { return raw_dir_ + "/meta/" + name; }
+
+void RawLogger::writeJson(const std::string& path, const nlohmann::json& content) const {
+  std::string error;
+  if (!recorder::writeFileAtomic(path, content.dump(2) + "\n", &error)) ROS_ERROR("%s", error.c_str());
+}
+
+void RawLogger::writeStartFiles() {
+  start_ns_ = rosNowNs();
+  start_wall_ns_ = wallNowNs();
+  nlohmann::json manifest = nlohmann::json::array();
+  for (const StreamSpec& spec : streams_) {
+    nlohmann::json entry = {{"id", spec.id},     {"topic", spec.topic},   {"kind", kindName(spec.kind)},
+                            {"arm", spec.arm},   {"required", spec.required}, {"clip_topic", clipTopicOf(spec)}};
+    if (spec.kind == SampleKind::kImage) {
+      const std::string stem = spec.camera_row->raw_video_stem;
+      entry["file"] = stem + findVideoCodec(options_.encoder.codec)->extension;
+      entry["timetable"] = "meta/" + stem + "_timetable.json";
+      entry["codec"] = options_.encoder.codec;
+      entry["info_topic"] = spec.info_topic;
+    } else {
+      entry["file"] = kinFileOf(spec);
+    }
+    manifest.push_back(entry);
+  }
+  writeJson(metaPath("streams.json"), {{"format_version", 1}, {"streams", manifest}});
+  writeJson(metaPath("start_times.json"), {{"recording", stampJson(start_ns_)}});
+  writeJson(metaPath("meta_data.json"), metaDataJson(config_.meta));
+  XmlRpc::XmlRpcValue parameters;
+  nlohmann::json config_json = nlohmann::json::object();
+  if (private_nh_.getParam("", parameters)) config_json = xmlRpcToJson(parameters);
+  config_json["resolved_data_root"] = config_.data_root;
+  writeJson(metaPath("config.json"), config_json);
+}
+
+void RawLogger::writeEndFiles() {
+  nlohmann::json starts = {{"recording", stampJson(start_ns_)}, {"streams", nlohmann::json::object()}};
+  nlohmann::json ends = {{"recording", stampJson(rosNowNs())}, {"streams", nlohmann::json::object()}};
+  for (const StreamSpec& spec : streams_) {
+    int64_t first_ns = 0, last_ns = 0;
+    if (spec.kind == SampleKind::kImage) {
+      const CameraRecorderStats stats = camera_recorders_.at(spec.index)->stats();
+      if (stats.frames_written == 0) continue;
+      first_ns = stats.first_stamp_ns;
+      last_ns = stats.last_stamp_ns;
+    } else {
+      const KinematicStreamStats stats = kinematic_logs_.at(spec.index)->stats();
+      if (stats.samples == 0) continue;
+      first_ns = stats.first_stamp_ns;
+      last_ns = stats.last_stamp_ns;
+    }
+    starts["streams"][spec.id] = stampJson(first_ns);
+    ends["streams"][spec.id] = stampJson(last_ns);
+  }
+  writeJson(metaPath("start_times.json"), starts);
+  writeJson(metaPath("end_times.json"), ends);
+}
+
+void RawLogger::logStatus() {
+  if (options_.status_period_s <= 0.0) return;
+  const int64_t now_ns = wallNowNs();
+  if (now_ns - last_status_wall_ns_ < recorder::secToNs(options_.status_period_s)) return;
+  last_status_wall_ns_ = now_ns;
+  std::ostringstream line;
+  line << "raw logger " << recorder::nsToSec(now_ns - start_wall_ns_) << " s:";
+  for (const auto& entry : camera_recorders_) {
+    const CameraRecorderStats stats = entry.second->stats();
+    line << " " << entry.second->options().camera << " " << stats.frames_written << "/" << stats.frames_received
+         << " frames (" << stats.frames_dropped << " dropped)";
+  }
+  uint64_t samples = 0;
+  for (const auto& entry : kinematic_logs_) samples += entry.second->stats().samples;
+  line << ", " << samples << " kinematic samples";
+  ROS_INFO("%s", line.str().c_str());
+}
+
+nlohmann::json RawLogger::buildReport(const std::string& reason) const {
+  const int64_t wall_ns = wallNowNs() - start_wall_ns_;
+  nlohmann::json cameras = nlohmann::json::object();
+  nlohmann::json topics = nlohmann::json::object();
+  uint64_t total_bytes = 0;
+  for (const StreamSpec& spec : streams_) {
+    if (spec.kind == SampleKind::kImage) {
+      const CameraRecorderStats stats = camera_recorders_.at(spec.index)->stats();
+      total_bytes += stats.bytes_written;
+      cameras[spec.camera_row->raw_video_stem] = {
+          {"topic", spec.topic},
+          {"frames_received", stats.frames_received},
+          {"frames_written", stats.frames_written},
+          {"frames_dropped", stats.frames_dropped},
+          {"bytes", stats.bytes_written},
+          {"width", stats.width},
+          {"height", stats.height},
+          {"received_rate_hz", stats.frames_received / recorder::nsToSec(std::max<int64_t>(wall_ns, 1))},
+          {"written_rate_hz", rateHz(stats.frames_written, stats.first_stamp_ns, stats.last_stamp_ns)},
+          {"encode_ms_per_frame",
+           stats.frames_written ? recorder::nsToMs(stats.encode_time_ns) / stats.frames_written : 0.0},
+          {"max_queue_depth", stats.max_queue_depth},
+          {"messages_rejected", subscribers_ ? subscribers_->rejectedCount(spec.index) : 0}};
+    } else {
+      const KinematicStreamStats stats = kinematic_logs_.at(spec.index)->stats();
+      total_bytes += stats.bytes;
+      topics[spec.id] = {{"topic", spec.topic},
+                         {"file", kinFileOf(spec)},
+                         {"samples", stats.samples},
+                         {"bytes", stats.bytes},
+                         {"rate_hz", rateHz(stats.samples, stats.first_stamp_ns, stats.last_stamp_ns)},
+                         {"length_mismatches", stats.length_mismatches},
+                         {"messages_rejected", subscribers_ ? subscribers_->rejectedCount(spec.index) : 0}};
+    }
+  }
+  const double wall_s = recorder::nsToSec(wall_ns);
+  return {{"raw_dir", raw_dir_},
+          {"stop_reason", reason},
+          {"codec", options_.encoder.codec},
+          {"wall_time_s", wall_s},
+          {"cpu_time_s", cpuSeconds()},
+          {"cpu_cores_used", wall_s > 0 ? cpuSeconds() / wall_s : 0.0},
+          {"total_bytes", total_bytes},
+          {"cameras", cameras},
+          {"topics", topics},
+          {"silent_topics", subscribers_ ? subscribers_->silentTopics() : std::vector<std::string>{}}};
+}
+
+nlohmann::json RawLogger::stop(const std::string& reason) {
+  if (stopped_) return {};
+  stopped_ = true;
+  if (subscribers_) subscribers_->shutdown();
+  flush_timer_.stop();
+  for (auto& entry : camera_recorders_) entry.second->stop();
+  for (auto& entry : kinematic_logs_) entry.second->close();
+  writeCameraInfoFiles();
+  writeCalibrationFolder();
+  writeEndFiles();
+  const nlohmann::json report = buildReport(reason);
+  writeJson(metaPath("recording_report.json"), report);
+
+  std::ostringstream text;
+  text << "raw logger stopped (" << reason << ") after " << report["wall_time_s"].get<double>() << " s: "
+       << raw_dir_ << "\n";
+  for (const auto& camera : report["cameras"].items()) {
+    const auto& c = camera.value();
+    text << "  " << camera.key() << ": " << c["frames_written"] << " of " << c["frames_received"]
+         << " frames written, " << c["frames_dropped"] << " dropped, " << c["written_rate_hz"].get<double>()
+         << " Hz, " << c["bytes"] << " bytes, " << c["encode_ms_per_frame"].get<double>() << " ms/frame\n";
+  }
+  for (const auto& topic : report["topics"].items()) {
+    const auto& t = topic.value();
+    text << "  " << topic.key() << ": " << t["samples"] << " samples, " << t["rate_hz"].get<double>() << " Hz, "
+         << t["bytes"] << " bytes\n";
+  }
+  text << "  total " << report["total_bytes"] << " bytes, CPU " << report["cpu_cores_used"].get<double>()
+       << " cores; report: " << metaPath("recording_report.json");
+  ROS_INFO("%s", text.str().c_str());
+  return report;
+}
+
+}  // namespace offline
+}  // namespace surgsync

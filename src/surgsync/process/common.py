@@ -59,7 +59,14 @@ def write_npy(path: pathlib.Path, array: np.ndarray) -> None:
     tmp.replace(path)
 
 
+def has_images(clip, camera: str) -> bool:
+    """Whether the clip has this camera's images (the writer creates image/right even without them)."""
+    return camera in clip.streams() and bool(clip.indices) and clip.image_path(camera, clip.indices[0]).is_file()
+
+
 def read_image(path: pathlib.Path) -> np.ndarray:
+    if not pathlib.Path(path).is_file():  # checked first: cv2.imread would print its own warning line
+        raise ProcessError(f"image {path} is missing")
     image = cv2.imread(str(path), cv2.IMREAD_COLOR)
     if image is None:
         raise ProcessError(f"cannot read image {path}")

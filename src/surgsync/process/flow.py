@@ -15,7 +15,7 @@ import cv2
 import numpy as np
 
 from ..clip import RawClip
-from .common import cached, frame_file, read_image, to_gray, write_npy, write_png
+from .common import has_images, cached, frame_file, read_image, to_gray, write_npy, write_png
 from .errors import BackendUnavailableError, ConfigError, StageInputError
 from .stage import StagePlan
 
@@ -123,7 +123,7 @@ def flow_frame(context: _Context, task: Tuple[str, int, int]) -> Dict[str, float
 
 def plan(clip: RawClip, config: Dict[str, Any], out_dir: pathlib.Path) -> StagePlan:
     cameras = list(config["cameras"])
-    missing = [c for c in cameras if c not in clip.streams()]
+    missing = [c for c in cameras if not has_images(clip, c)]
     if missing or not cameras:
         raise StageInputError(f"flow.cameras {cameras}: the clip has no images of {missing}")
     if float(config["min_magnitude_px"]) < 0:

@@ -11,7 +11,7 @@ import cv2
 import numpy as np
 
 from ..clip import RawClip
-from .common import read_image, to_gray, write_summary
+from .common import has_images, read_image, to_gray, write_summary
 from .errors import StageInputError
 from .stage import StagePlan
 
@@ -44,7 +44,7 @@ def summarize(values: Sequence[float]) -> Dict[str, float]:
 
 def plan(clip: RawClip, config: Dict[str, Any], out_dir: pathlib.Path) -> StagePlan:
     cameras = tuple(config["cameras"])
-    missing = [c for c in cameras if c not in clip.streams()]
+    missing = [c for c in cameras if not has_images(clip, c)]
     if missing or not cameras:
         raise StageInputError(f"quality.cameras {list(cameras)}: the clip has no images of {missing}")
 

@@ -19,7 +19,7 @@ from ..clip import RawClip, read_stereo_json
 from ..clip.calibration import CameraCalibration
 from ..clip.errors import ClipError
 from ..clip.io import atomic_write_text
-from .common import cached, frame_file, read_image, stage_dir, write_png
+from .common import has_images, cached, frame_file, read_image, stage_dir, write_png
 from .errors import ConfigError, StageInputError
 from .stage import StagePlan
 
@@ -134,7 +134,7 @@ def load_cameras(clip: RawClip, needed_by: str) -> Dict[str, CameraCalibration]:
 
 
 def plan(clip: RawClip, config: Dict[str, Any], out_dir: pathlib.Path) -> StagePlan:
-    if "right" not in clip.streams():
+    if not has_images(clip, "right"):
         raise StageInputError("the rectify stage needs the right camera images (image/right/)")
     if config["interpolation"] not in INTERPOLATION:
         raise ConfigError(f"rectify.interpolation must be one of {list(INTERPOLATION)}")

@@ -28,7 +28,7 @@ from ..clip import RawClip, read_hand_eye
 from ..clip.calibration import CameraCalibration
 from ..clip.errors import ClipError
 from . import rectify
-from .common import frame_file, read_image, require_finished, to_gray, write_png
+from .common import has_images, frame_file, read_image, require_finished, to_gray, write_png
 from .errors import ConfigError, StageInputError
 from .stage import StagePlan
 
@@ -158,7 +158,7 @@ def camera_models(clip: RawClip, cameras: Sequence[str], image_space: str) -> Di
         raise ConfigError(f"reproject.image_space must be raw or rectified, got {image_space!r}")
     models = {}
     for camera in cameras:
-        if camera not in clip.streams():
+        if not has_images(clip, camera):
             raise StageInputError(f"reproject.cameras names {camera} but the clip has no {camera} images")
         try:
             calib: CameraCalibration = clip.camera_calibration(camera)

@@ -79,7 +79,8 @@ def test_stage_heatmap_peaks_at_the_projected_tip_in_both_cameras(tmp_path):
                 assert row["status"] == "visible"
                 assert (row["u_px"], row["v_px"]) == pytest.approx((expected_u, v), abs=1e-3)
                 peak = heatmap_peak(clip, camera, arm, index)
-                assert abs(peak[0] - expected_u) <= 0.5 + 1e-9 and abs(peak[1] - v) <= 0.5 + 1e-9
+                # 8-bit PNG: the two pixels either side of a tip between pixels can tie at the top value
+                assert abs(peak[0] - expected_u) <= 1.0 and abs(peak[1] - v) <= 1.0
     attention = cv2.imread(str(clip / "preprocess/reproject/left/PSM1/attention/0.png"), cv2.IMREAD_GRAYSCALE)
     gray = cv2.cvtColor(cv2.imread(str(clip / "image/left/0.png")), cv2.COLOR_BGR2GRAY)
     heatmap = gaussian_heatmap(gray.shape, *factory.expected_pixel((0.02, 0.0, 0.12)), 4, 4)

@@ -21,6 +21,8 @@
   <depend>message_filters</depend>
   <depend>cv_bridge</depend>
   <depend>libopencv-dev</depend>
+  <depend>roslib</depend>
+  <depend>yaml-cpp</depend>
   <depend>topic_tools</depend>
 
   <exec_depend>python3-numpy</exec_depend>

@@ -1,1 +1,53 @@
-# sim targets and tests (see docs/architecture.md)
+# sim targets and tests (see docs/architecture.md and docs/simulator.md)
+find_package(yaml-cpp REQUIRED)
+find_package(roslib REQUIRED)
+
+# Pure simulator logic (no ROS): trajectories, kinematics, camera model, renderer, time code,
+# schedules, publish log. The Python mirror (src/surgsync/sim) must reproduce the trajectory
+# doubles bit for bit, so floating-point contraction (FMA) is off.
+add_library(surgsync_sim
+  src/sim/trajectory.cpp
+  src/sim/time_code.cpp
+  src/sim/camera_model.cpp
+  src/sim/scene_renderer.cpp
+  src/sim/schedule.cpp
+  src/sim/publish_log.cpp
+  src/sim/sim_clock.cpp
+  src/sim/tissue_contact.cpp)
+target_compile_options(surgsync_sim PRIVATE -ffp-contract=off)
+target_link_libraries(surgsync_sim ${OpenCV_LIBRARIES} yaml-cpp)
+
+# ROS node classes and the thin mains.
+add_library(surgsync_sim_nodes
+  src/sim/param_helpers.cpp
+  src/sim/dvrk_sim_node.cpp
+  src/sim/camera_sim_node.cpp)
+target_include_directories(surgsync_sim_nodes PRIVATE ${roslib_INCLUDE_DIRS})
+target_link_libraries(surgsync_sim_nodes surgsync_sim ${catkin_LIBRARIES} ${roslib_LIBRARIES}
+  Threads::Threads)
+add_dependencies(surgsync_sim_nodes ${catkin_EXPORTED_TARGETS})
+
+add_executable(dvrk_sim nodes/dvrk_sim.cpp)
+target_link_libraries(dvrk_sim surgsync_sim_nodes)
+add_executable(camera_sim nodes/camera_sim.cpp)
+target_link_libraries(camera_sim surgsync_sim_nodes)
+# Prints the C++ trajectory at given times; the pytest cross-language check compares Python to it.
+add_executable(sim_trajectory_dump test/tools/sim_trajectory_dump.cpp)
+target_link_libraries(sim_trajectory_dump surgsync_sim)
+
+install(TARGETS surgsync_sim surgsync_sim_nodes dvrk_sim camera_sim sim_trajectory_dump
+  ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+
+if(CATKIN_ENABLE_TESTING)
+  # Unit tests of the pure library (no master).
+  foreach(sim_test trajectory time_code renderer schedule)
+    catkin_add_gtest(test_sim_${sim_test} test/gtest/test_sim_${sim_test}.cpp)
+    if(TARGET test_sim_${sim_test})
+      target_link_libraries(test_sim_${sim_test} surgsync_sim ${GTEST_MAIN_LIBRARIES})
+      target_compile_definitions(test_sim_${sim_test} PRIVATE
+        SURGSYNC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+    endif()
+  endforeach()
+endif()

@@ -1,0 +1,73 @@
+// camera_sim: the simulated camera rig in one node. Two streams, each on its own thread and fixed
+// capture schedule: the stereo endoscope (left + right, genlocked: one capture time per frame
+// pair) and the side camera. Frame k is rendered for its capture time t_c and published at
+// header.stamp = t_c + latency + jitter, not before that wall time (a capture card delivers late).
+// A stream that falls more than a frame behind drops frames rather than publishing old ones.
+// Parameters: config/sim.yaml.
+#pragma once
+#include <atomic>
+#include <memory>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <ros/ros.h>
+#include <sensor_msgs/CameraInfo.h>
+#include <sensor_msgs/Image.h>
+
+#include "surgsync/sim/publish_log.h"
+#include "surgsync/sim/scene_renderer.h"
+#include "surgsync/sim/schedule.h"
+
+namespace surgsync {
+namespace sim {
+
+class CameraSimNode {
+ public:
+  CameraSimNode(ros::NodeHandle nh, ros::NodeHandle private_nh);
+  ~CameraSimNode();
+  bool configure();
+  // Starts the stream threads and spins until shutdown.
+  void run();
+
+ private:
+  struct CameraView {
+    std::string name;  // left, right, side
+    std::unique_ptr<SceneRenderer> renderer;
+    sensor_msgs::Image image;
+    sensor_msgs::CameraInfo info;
+    ros::Publisher image_pub;
+    ros::Publisher info_pub;
+    uint32_t log_id = 0;
+    int64_t published = 0;
+  };
+  struct CameraStream {
+    std::string name;  // stereo, side
+    std::unique_ptr<FrameSchedule> schedule;
+    double rate_hz = 0;
+    std::vector<std::unique_ptr<CameraView>> views;
+    std::atomic<int64_t> dropped{0};
+    std::atomic<int64_t> frames{0};
+  };
+
+  bool addStream(const std::string& stream_name, const std::string& ns,
+                 const std::vector<std::string>& view_names, const std::string& size_prefix,
+                 std::vector<std::string>* log_topics);
+  void streamLoop(CameraStream& stream, int stream_index);
+  void logRates(const ros::WallTimerEvent& event);
+
+  ros::NodeHandle nh_;
+  ros::NodeHandle private_nh_;
+  uint64_t seed_ = 0;
+  std::string hand_eye_dir_;
+  std::vector<Arm> drawn_arms_;
+  std::vector<std::unique_ptr<CameraStream>> streams_;
+  std::vector<std::thread> threads_;
+  std::unique_ptr<PublishLogWriter> publish_log_;
+  ros::WallTimer rate_timer_;
+  ros::WallTime last_rate_log_;
+  std::vector<int64_t> last_counts_;
+};
+
+}  // namespace sim
+}  // namespace surgsync

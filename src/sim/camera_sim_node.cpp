@@ -1,0 +1,234 @@
+#include "surgsync/sim/camera_sim_node.h"
+
+#include <algorithm>
+#include <numeric>
+
+#include <sensor_msgs/image_encodings.h>
+
+#include "surgsync/sim/camera_model.h"
+#include "surgsync/sim/param_helpers.h"
+#include "surgsync/sim/sim_clock.h"
+#include "surgsync/sim/time_code.h"
+
+namespace surgsync {
+namespace sim {
+namespace {
+
+ros::Time rosTimeFromNs(int64_t t_ns) {
+  ros::Time t;
+  t.fromNSec(static_cast<uint64_t>(std::max<int64_t>(0, t_ns)));
+  return t;
+}
+
+sensor_msgs::CameraInfo cameraInfoFromModel(const CameraModel& model, const std::string& frame_id) {
+  sensor_msgs::CameraInfo info;
+  info.header.frame_id = frame_id;
+  info.width = static_cast<uint32_t>(model.width_px);
+  info.height = static_cast<uint32_t>(model.height_px);
+  info.distortion_model = "plumb_bob";
+  info.D.assign(model.distortion.begin(), model.distortion.end());
+  for (int i = 0; i < 9; ++i) {
+    info.K[i] = model.camera_matrix.val[i];
+    info.R[i] = model.rectification.val[i];
+  }
+  for (int i = 0; i < 12; ++i) info.P[i] = model.projection.val[i];
+  return info;
+}
+
+}  // namespace
+
+CameraSimNode::CameraSimNode(ros::NodeHandle nh, ros::NodeHandle private_nh)
+    : nh_(nh), private_nh_(private_nh) {}
+
+CameraSimNode::~CameraSimNode() {
+  for (std::thread& thread : threads_) {
+    if (thread.joinable()) thread.join();
+  }
+}
+
+bool CameraSimNode::configure() {
+  seed_ = static_cast<uint64_t>(readParam<int>(private_nh_, "seed", static_cast<int>(kDefaultSeed)));
+  hand_eye_dir_ = resolveUrl(
+      readParam<std::string>(private_nh_, "hand_eye_dir", "package://surgsync/config/hand_eye"));
+  const std::optional<std::vector<Arm>> arms =
+      parseArmList(readParam<std::string>(private_nh_, "arms", "PSM1 PSM2 ECM"), "arms");
+  if (!arms) return false;
+  for (Arm arm : *arms) {
+    if (armSpec(arm).is_psm) drawn_arms_.push_back(arm);
+  }
+  std::vector<std::string> log_topics;
+  if (readParam<bool>(private_nh_, "enable_stereo", true) &&
+      !addStream("stereo", readParam<std::string>(private_nh_, "stereo_namespace", "/endoscope"),
+                 {"left", "right"}, "stereo_", &log_topics)) {
+    return false;
+  }
+  if (readParam<bool>(private_nh_, "enable_side", true) &&
+      !addStream("side", readParam<std::string>(private_nh_, "side_namespace", "/side"), {"side"},
+                 "side_", &log_topics)) {
+    return false;
+  }
+  if (streams_.empty()) {
+    ROS_FATAL("camera_sim: both enable_stereo and enable_side are false: nothing to publish");
+    return false;
+  }
+  const std::string log_path = readParam<std::string>(private_nh_, "publish_log", "");
+  if (!log_path.empty()) {
+    try {
+      publish_log_ = std::make_unique<PublishLogWriter>(log_path, log_topics);
+    } catch (const std::runtime_error& err) {
+      ROS_FATAL("~publish_log: %s", err.what());
+      return false;
+    }
+  }
+  const double period_s = readParam<double>(private_nh_, "rate_log_period_s", 5.0);
+  rate_timer_ = nh_.createWallTimer(ros::WallDuration(std::max(0.5, period_s)),
+                                    &CameraSimNode::logRates, this);
+  return true;
+}
+
+bool CameraSimNode::addStream(const std::string& stream_name, const std::string& ns,
+                              const std::vector<std::string>& view_names,
+                              const std::string& prefix, std::vector<std::string>* log_topics) {
+  auto stream = std::make_unique<CameraStream>();
+  stream->name = stream_name;
+  stream->rate_hz = readParam<double>(private_nh_, prefix + "rate_hz",
+                                      stream_name == "stereo" ? 60.0 : 30.0);
+  const int width_px = readParam<int>(private_nh_, prefix + "width", 1920);
+  const int height_px = readParam<int>(private_nh_, prefix + "height", 1080);
+  const double latency_ms = readParam<double>(private_nh_, prefix + "latency_ms",
+                                              stream_name == "stereo" ? 20.0 : 30.0);
+  const double jitter_ms = readParam<double>(private_nh_, prefix + "jitter_ms", 1.0);
+  if (!(stream->rate_hz > 0 && stream->rate_hz <= 240) || width_px < 2 * kTimeCodeCells ||
+      height_px < kMinStripeHeightPx * 4 || latency_ms < 0 || jitter_ms < 0) {
+    ROS_FATAL("camera_sim: ~%srate_hz must be in (0, 240], ~%swidth >= %d, ~%sheight >= %d, "
+              "latency and jitter >= 0", prefix.c_str(), prefix.c_str(), 2 * kTimeCodeCells,
+              prefix.c_str(), kMinStripeHeightPx * 4);
+    return false;
+  }
+  const int64_t now_ns = nowNs();
+  // Anchor captures on a whole second so that frame times are reproducible round numbers.
+  const int64_t anchor_ns = (now_ns / 1'000'000'000 + 1) * 1'000'000'000;
+  stream->schedule = std::make_unique<FrameSchedule>(
+      anchor_ns, stream->rate_hz, millisecondsToNs(latency_ms), millisecondsToNs(jitter_ms),
+      seed_ + streams_.size());
+
+  for (const std::string& view_name : view_names) {
+    auto view = std::make_unique<CameraView>();
+    view->name = view_name;
+    const std::string url = readParam<std::string>(
+        private_nh_, view_name + "_camera_info_url",
+        "package://surgsync/config/calibration/" + view_name + ".yaml");
+    CameraModel model;
+    std::vector<SceneTool> tools;
+    try {
+      const std::string path = resolveUrl(url);
+      if (path.empty()) throw CalibrationError(url + ": package not found");
+      model = loadCameraCalibration(path).scaledTo(width_px, height_px);
+      for (Arm arm : drawn_arms_) {
+        const cv::Matx44d left_from_base =
+            loadHandEye(handEyeOpenCvPath(hand_eye_dir_, armSpec(arm).name));
+        tools.push_back({ArmTrajectory(arm, seed_), model.cameraFromLeft() * left_from_base});
+      }
+    } catch (const CalibrationError& err) {
+      ROS_FATAL("camera_sim: %s", err.what());
+      return false;
+    }
+    view->renderer = std::make_unique<SceneRenderer>(model, std::move(tools),
+                                                     seed_ + log_topics->size());
+    const std::string base = view_names.size() > 1 ? ns + "/" + view_name : ns;
+    view->info = cameraInfoFromModel(model, view_name + "_camera");
+    view->image.header.frame_id = view->info.header.frame_id;
+    view->image.width = static_cast<uint32_t>(width_px);
+    view->image.height = static_cast<uint32_t>(height_px);
+    view->image.encoding = sensor_msgs::image_encodings::BGR8;
+    view->image.step = static_cast<uint32_t>(width_px * 3);
+    view->image.data.resize(static_cast<size_t>(width_px) * height_px * 3);
+    view->image_pub = nh_.advertise<sensor_msgs::Image>(base + "/image_raw", 2);
+    view->info_pub = nh_.advertise<sensor_msgs::CameraInfo>(base + "/camera_info", 2);
+    view->log_id = static_cast<uint32_t>(log_topics->size());
+    log_topics->push_back(base + "/image_raw");
+    ROS_INFO("camera_sim: %s/image_raw %dx%d at %.1f Hz, latency %.1f ms, jitter %.1f ms, "
+             "calibration %s", base.c_str(), width_px, height_px, stream->rate_hz, latency_ms,
+             jitter_ms, url.c_str());
+    stream->views.push_back(std::move(view));
+  }
+  streams_.push_back(std::move(stream));
+  return true;
+}
+
+void CameraSimNode::streamLoop(CameraStream& stream, int stream_index) {
+  const FrameSchedule& schedule = *stream.schedule;
+  const int64_t frame_period_ns = secondsToNs(1.0 / stream.rate_hz);
+  int64_t k = schedule.firstFrameAtOrAfter(nowNs() + frame_period_ns);
+  std::vector<size_t> order(stream.views.size());
+  while (ros::ok()) {
+    const int64_t t_c_ns = schedule.captureTimeNs(k);
+    for (auto& view : stream.views) {
+      cv::Mat frame(view->renderer->camera().height_px, view->renderer->camera().width_px,
+                    CV_8UC3, view->image.data.data());
+      view->renderer->render(t_c_ns, frame);
+    }
+    std::iota(order.begin(), order.end(), 0);
+    auto stamp_of = [&](size_t v) { return schedule.stampNs(k, stream_index * 8 + int(v)); };
+    std::sort(order.begin(), order.end(), [&](size_t a, size_t b) { return stamp_of(a) < stamp_of(b); });
+    for (size_t v : order) {
+      CameraView& view = *stream.views[v];
+      const int64_t stamp_ns = stamp_of(v);
+      sleepUntilNs(stamp_ns);  // returns at once when already late
+      view.image.header.stamp = rosTimeFromNs(stamp_ns);
+      view.info.header.stamp = view.image.header.stamp;
+      if (publish_log_) publish_log_->record(view.log_id, stamp_ns, t_c_ns, nowNs());
+      view.image_pub.publish(view.image);
+      view.info_pub.publish(view.info);
+      ++view.published;
+    }
+    ++stream.frames;
+    ++k;
+    // More than a frame late: skip to the frame now due, as a capture device drops frames.
+    const int64_t late_ns = nowNs() - schedule.stampNs(k, stream_index * 8);
+    if (late_ns > frame_period_ns) {
+      const int64_t due = schedule.firstFrameAtOrAfter(nowNs() - schedule.latencyNs());
+      if (due > k) {
+        stream.dropped += due - k;
+        k = due;
+      }
+    }
+  }
+}
+
+void CameraSimNode::logRates(const ros::WallTimerEvent&) {
+  const ros::WallTime now = ros::WallTime::now();
+  const double elapsed_s = (now - last_rate_log_).toSec();
+  std::string line;
+  size_t i = 0;
+  for (const auto& stream : streams_) {
+    for (const auto& view : stream->views) {
+      if (last_counts_.size() <= i) last_counts_.push_back(0);
+      const int64_t count = view->published;
+      char text[96];
+      std::snprintf(text, sizeof(text), "%s %.1f Hz, ", view->name.c_str(),
+                    (count - last_counts_[i]) / elapsed_s);
+      line += text;
+      last_counts_[i++] = count;
+    }
+    line += std::to_string(stream->dropped.load()) + " " + stream->name + " frames dropped; ";
+  }
+  ROS_INFO("camera_sim: %s", line.c_str());
+  if (publish_log_) publish_log_->flush();
+  last_rate_log_ = now;
+}
+
+void CameraSimNode::run() {
+  last_rate_log_ = ros::WallTime::now();
+  for (size_t i = 0; i < streams_.size(); ++i) {
+    threads_.emplace_back(&CameraSimNode::streamLoop, this, std::ref(*streams_[i]),
+                          static_cast<int>(i));
+  }
+  ros::spin();
+  for (std::thread& thread : threads_) thread.join();
+  threads_.clear();
+  if (publish_log_) publish_log_->flush();
+}
+
+}  // namespace sim
+}  // namespace surgsync

@@ -1,0 +1,37 @@
+// Prints the C++ ground-truth trajectory for the cross-language pytest
+// (test/python/test_sim_trajectory.py): usage `sim_trajectory_dump SEED T_NS...`; one line per
+// arm and time: ARM T_NS then every ArmState double with 17 significant digits (exact round trip).
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+
+#include "surgsync/sim/trajectory.h"
+
+int main(int argc, char** argv) {
+  if (argc < 3) {
+    std::fprintf(stderr, "usage: sim_trajectory_dump SEED T_NS...\n");
+    return 2;
+  }
+  const uint64_t seed = std::strtoull(argv[1], nullptr, 10);
+  for (const surgsync::sim::ArmSpec& spec : surgsync::sim::armSpecs()) {
+    const surgsync::sim::ArmTrajectory trajectory(spec.arm, seed);
+    for (int i = 2; i < argc; ++i) {
+      const int64_t t_ns = std::strtoll(argv[i], nullptr, 10);
+      const surgsync::sim::ArmState s = trajectory.at(t_ns);
+      std::printf("%s %lld", spec.name, static_cast<long long>(t_ns));
+      auto put = [](double v) { std::printf(" %.17g", v); };
+      for (int j = 0; j < s.joint_count; ++j) put(s.position[j]);
+      for (int j = 0; j < s.joint_count; ++j) put(s.velocity[j]);
+      for (int j = 0; j < s.joint_count; ++j) put(s.effort[j]);
+      for (double v : s.pose.position_m) put(v);
+      for (double v : s.pose.orientation_xyzw) put(v);
+      for (double v : s.twist.linear_mps) put(v);
+      for (double v : s.twist.angular_radps) put(v);
+      put(s.jaw_position_rad);
+      put(s.jaw_velocity_radps);
+      put(s.jaw_effort);
+      std::printf("\n");
+    }
+  }
+  return 0;
+}

@@ -1,0 +1,326 @@
+"""``sync_report.py <clip or data_root>``: how well a recording is synchronized.
+
+Per topic, the latency to the master clock (|stamp of the matched sample - image_left_stamp|, the
+SurgSync paper's definition) from time_syn: mean, std, median, p99 and max in ms; the recording
+frequency from the left image stamps; drops from the recorder's report when the clip has one; the
+paper's recorder-comparison table with its numbers beside; a latency histogram and a
+latency-over-time plot (PNG). Frames that carry the simulator's time code also give the
+ground-truth synchronization error (true capture time of each stream minus the left image's).
+
+    python3 -m surgsync.sync_report <clip> [--out DIR]
+    python3 -m surgsync.sync_report <data_root> [--out DIR]     # every clip, pooled per variant
+"""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import pathlib
+import sys
+from typing import Any, Callable, Dict, Iterable, List, Mapping, Optional, Sequence, Tuple
+
+import numpy as np
+
+from .clip import RawClip, schema
+from .clip.errors import ClipError
+from .clip.io import atomic_write_bytes, read_json
+
+NS_PER_MS = 1_000_000
+#: The recorder's own report at the clip root (drops, queue overflows); optional.
+RECORDING_REPORT_FILES = ("recording_report.json", "meta/recording_report.json")
+REPORT_FOLDER = "sync_report"
+#: The SurgSync paper's recorder comparison (shared/reference/paper-figures.md).
+PAPER_FIGURES = {
+    "online": {"latency_mean_ms": 6.36, "latency_std_ms": 4.72, "latency_median_ms": 5.58,
+               "frequency_mean_hz": 4.04, "frequency_std_hz": 1.69},
+    "offline": {"latency_mean_ms": 1.35, "latency_std_ms": 0.81, "latency_median_ms": 1.33,
+                "frequency_mean_hz": 10.0, "frequency_std_hz": None},
+}
+
+
+def ns_to_ms(value_ns):
+    return np.asarray(value_ns, dtype=np.float64) / NS_PER_MS
+
+
+def ns_to_s(value_ns):
+    return np.asarray(value_ns, dtype=np.float64) / 1e9
+
+
+def topic_names(parsed_time_syn: Mapping[str, Any]) -> Iterable[Tuple[str, int]]:
+    """(topic label, stamp_ns) of every stamp of a frame except the master clock itself.
+
+    Labels: ``image_right``, ``image_side``, ``<ARM>/<topic>`` with topic a schema.KINEMATIC_TOPICS key.
+    """
+    for stream, stamp_ns in parsed_time_syn["images"].items():
+        if stream != "left":
+            yield f"image_{stream}", stamp_ns
+    for arm, topics in parsed_time_syn["kinematics"].items():
+        for topic, stamp_ns in topics.items():
+            yield f"{arm}/{topic}", stamp_ns
+
+
+def topic_group(topic: str) -> str:
+    """Plot group of a topic: the image stream, or the arm (all its kinematic topics pooled)."""
+    return topic if topic.startswith("image_") else topic.split("/", 1)[0]
+
+
+@dataclasses.dataclass
+class ClipStamps:
+    """The stamps of one clip: left image stamps and, per topic, (frame position, stamp - left) in ns."""
+
+    variant: str
+    left_ns: np.ndarray
+    offsets_ns: Dict[str, List[Tuple[int, int]]]
+    #: Ground truth from the simulator's time code: topic -> (frame position, error_ns); empty otherwise.
+    truth_error_ns: Dict[str, List[Tuple[int, int]]]
+    report: Optional[Dict[str, Any]]
+
+
+def _decoder() -> Optional[Callable[[np.ndarray], Optional[int]]]:
+    try:
+        from .sim.ground_truth import decode_capture_time_ns
+    except ImportError:
+        return None
+    return decode_capture_time_ns
+
+
+def _true_capture_ns(decode, clip: RawClip, stream: str, index: int) -> Optional[int]:
+    try:
+        value = decode(clip.read_image(stream, index))
+    except (ClipError, ValueError):
+        return None
+    return None if value is None else int(value)
+
+
+def read_clip_stamps(path, ground_truth: bool = True) -> ClipStamps:
+    clip = RawClip(path)
+    if not clip.indices:
+        raise ClipError(f"{clip.path} has no frames (time_syn/ is empty)")
+    decode = _decoder() if ground_truth else None
+    if decode is not None and _true_capture_ns(decode, clip, "left", clip.indices[0]) is None:
+        decode = None  # not a simulator clip: its images carry no time code
+    left, offsets, truth = [], {}, {}
+    for position, index in enumerate(clip.indices):
+        parsed = clip.time_syn(index)
+        left_ns = parsed["images"]["left"]
+        left.append(left_ns)
+        true_left_ns = _true_capture_ns(decode, clip, "left", index) if decode else None
+        for topic, stamp_ns in topic_names(parsed):
+            offsets.setdefault(topic, []).append((position, stamp_ns - left_ns))
+            if true_left_ns is None:
+                continue
+            # Images: their own true capture time; kinematics: the simulator stamps a sample with
+            # the time it describes, so the stamp is the truth.
+            true_ns = (_true_capture_ns(decode, clip, topic[len("image_"):], index)
+                       if topic.startswith("image_") else stamp_ns)
+            if true_ns is not None:
+                truth.setdefault(topic, []).append((position, true_ns - true_left_ns))
+    report = None
+    for name in RECORDING_REPORT_FILES:
+        if (clip.path / name).is_file():
+            report = read_json(clip.path / name)
+            break
+    return ClipStamps(clip.variant.value, np.asarray(left, dtype=np.int64), offsets, truth, report)
+
+
+def latency_summary(offsets_ns: Sequence[int]) -> Dict[str, float]:
+    """Summary of |offset| in ms: mean, std, median, p99, max, count."""
+    values_ms = np.abs(ns_to_ms(offsets_ns))
+    if values_ms.size == 0:
+        return {"count": 0}
+    return {"count": int(values_ms.size), "mean_ms": float(values_ms.mean()), "std_ms": float(values_ms.std()),
+            "median_ms": float(np.median(values_ms)), "p99_ms": float(np.percentile(values_ms, 99)),
+            "max_ms": float(values_ms.max())}
+
+
+def frequency_summary(left_ns: np.ndarray) -> Dict[str, float]:
+    """Recording frequency from the left stamps: per-interval rate mean/std and frames per second overall."""
+    intervals_s = ns_to_s(np.diff(np.sort(left_ns)))
+    intervals_s = intervals_s[intervals_s > 0]
+    if intervals_s.size == 0:
+        return {"frames": int(left_ns.size)}
+    rates_hz = 1.0 / intervals_s
+    median_s = float(np.median(intervals_s))
+    return {"frames": int(left_ns.size), "mean_hz": float(rates_hz.mean()), "std_hz": float(rates_hz.std()),
+            "overall_hz": float(intervals_s.size / intervals_s.sum()),
+            # a frame interval much longer than usual is where the recorder skipped reference frames
+            "long_intervals": int(np.sum(intervals_s > 1.5 * median_s))}
+
+
+def drop_counts(report: Any, where: str = "") -> Dict[str, float]:
+    """Every numeric entry of a recording report whose key names drops or misses, by its key path."""
+    found: Dict[str, float] = {}
+    if isinstance(report, dict):
+        for key, value in report.items():
+            path = f"{where}.{key}" if where else str(key)
+            if isinstance(value, (int, float)) and not isinstance(value, bool) and \
+                    any(word in str(key).lower() for word in ("drop", "miss", "overflow")):
+                found[path] = value
+            else:
+                found.update(drop_counts(value, path))
+    return found
+
+
+def report_for(clips: Sequence[ClipStamps]) -> Dict[str, Any]:
+    """Pooled statistics of clips of one variant."""
+    offsets: Dict[str, List[int]] = {}
+    truth: Dict[str, List[int]] = {}
+    for clip in clips:
+        for topic, pairs in clip.offsets_ns.items():
+            offsets.setdefault(topic, []).extend(v for _, v in pairs)
+        for topic, pairs in clip.truth_error_ns.items():
+            truth.setdefault(topic, []).extend(v for _, v in pairs)
+    frequency = [frequency_summary(clip.left_ns) for clip in clips]
+    rates = np.concatenate([1.0 / ns_to_s(d[d > 0]) for d in (np.diff(np.sort(c.left_ns)) for c in clips)]
+                           or [np.zeros(0)])
+    result = {
+        "clips": len(clips), "frames": int(sum(c.left_ns.size for c in clips)),
+        "latency": {"all_topics": latency_summary([v for values in offsets.values() for v in values]),
+                    "per_topic": {topic: latency_summary(values) for topic, values in sorted(offsets.items())}},
+        "frequency": {"mean_hz": float(rates.mean()) if rates.size else None,
+                      "std_hz": float(rates.std()) if rates.size else None,
+                      "per_clip": frequency},
+        "drops": [drop_counts(c.report) if c.report is not None else None for c in clips],
+    }
+    if truth:
+        result["ground_truth_error"] = {
+            "all_topics": latency_summary([v for values in truth.values() for v in values]),
+            "per_topic": {topic: latency_summary(values) for topic, values in sorted(truth.items())}}
+    return result
+
+
+def _fmt(mean: Optional[float], std: Optional[float] = None) -> str:
+    if mean is None:
+        return "-"
+    return f"{mean:.2f}" if std is None else f"{mean:.2f} ± {std:.2f}"
+
+
+def paper_table(reports: Mapping[str, Dict[str, Any]]) -> str:
+    """The paper's recorder-comparison rows: this recording's variants, then the paper's two columns."""
+    columns = [(f"this {variant}", {"latency_mean_ms": r["latency"]["all_topics"].get("mean_ms"),
+                                    "latency_std_ms": r["latency"]["all_topics"].get("std_ms"),
+                                    "latency_median_ms": r["latency"]["all_topics"].get("median_ms"),
+                                    "frequency_mean_hz": r["frequency"]["mean_hz"],
+                                    "frequency_std_hz": r["frequency"]["std_hz"]})
+               for variant, r in reports.items()]
+    columns += [(f"paper {variant}-matching", figures) for variant, figures in PAPER_FIGURES.items()]
+    rows = [("time latency mean ± std (ms)", lambda c: _fmt(c["latency_mean_ms"], c["latency_std_ms"])),
+            ("time latency median (ms)", lambda c: _fmt(c["latency_median_ms"])),
+            ("recording frequency (Hz)", lambda c: _fmt(c["frequency_mean_hz"], c["frequency_std_hz"]))]
+    header = ["attribute"] + [name for name, _ in columns]
+    lines = [header] + [[label] + [cell(c) for _, c in columns] for label, cell in rows]
+    widths = [max(len(line[k]) for line in lines) for k in range(len(header))]
+    text = [" | ".join(v.ljust(w) for v, w in zip(line, widths)) for line in lines]
+    text.insert(1, "-+-".join("-" * w for w in widths))
+    return "\n".join(text)
+
+
+def topic_table(report: Dict[str, Any], key: str = "latency") -> str:
+    lines = [f"{'topic':28s} {'n':>6s} {'mean':>8s} {'std':>8s} {'median':>8s} {'p99':>8s} {'max':>8s}  (ms)"]
+    for topic, s in list(report[key]["per_topic"].items()) + [("all topics", report[key]["all_topics"])]:
+        if s.get("count"):
+            lines.append(f"{topic:28s} {s['count']:6d} {s['mean_ms']:8.3f} {s['std_ms']:8.3f} "
+                         f"{s['median_ms']:8.3f} {s['p99_ms']:8.3f} {s['max_ms']:8.3f}")
+    return "\n".join(lines)
+
+
+def plot_latencies(clips_by_variant: Mapping[str, Sequence[ClipStamps]], out_dir: pathlib.Path) -> List[pathlib.Path]:
+    """latency_histogram.png and latency_over_time.png, one series per variant and topic group."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    series: Dict[str, Tuple[List[float], List[float]]] = {}
+    for variant, clips in clips_by_variant.items():
+        for clip in clips:
+            start_ns = int(clip.left_ns.min())
+            for topic, pairs in clip.offsets_ns.items():
+                times, values = series.setdefault(f"{variant} {topic_group(topic)}", ([], []))
+                times.extend(ns_to_s(clip.left_ns[[p for p, _ in pairs]] - start_ns))
+                values.extend(np.abs(ns_to_ms([v for _, v in pairs])))
+    paths = [out_dir / "latency_histogram.png", out_dir / "latency_over_time.png"]
+    figure, axes = plt.subplots(figsize=(8, 4.5))
+    top = max((max(v) for _, v in series.values() if v), default=1.0) or 1.0
+    bins = np.linspace(0, top, 60)
+    for label, (_, values) in sorted(series.items()):
+        axes.hist(values, bins=bins, histtype="step", label=label)
+    axes.set(xlabel="latency to the left image stamp (ms)", ylabel="samples", title="latency histogram")
+    axes.legend(fontsize="small")
+    figure.tight_layout()
+    figure.savefig(paths[0], dpi=100)
+    plt.close(figure)
+    figure, axes = plt.subplots(figsize=(8, 4.5))
+    for label, (times, values) in sorted(series.items()):
+        axes.plot(times, values, ".", markersize=2, label=label)
+    axes.set(xlabel="time since the clip's first frame (s)", ylabel="latency (ms)", title="latency over time")
+    axes.legend(fontsize="small", markerscale=4)
+    figure.tight_layout()
+    figure.savefig(paths[1], dpi=100)
+    plt.close(figure)
+    return paths
+
+
+def find_clip_folders(path: pathlib.Path) -> Tuple[List[pathlib.Path], bool]:
+    """(clips, is_data_root): a clip folder itself, or every clip of a data root."""
+    if (path / "time_syn").is_dir():
+        return [path], False
+    from .process.pipeline import find_clips
+    return find_clips(path), True
+
+
+def build_report(target, out_dir=None, plots: bool = True) -> Tuple[Dict[str, Any], str, pathlib.Path]:
+    """Read, summarize and write the report of a clip or a data root; returns (report, text, out_dir)."""
+    target = pathlib.Path(target)
+    if not target.is_dir():
+        raise ClipError(f"{target} is not a folder")
+    paths, is_root = find_clip_folders(target)
+    if not paths:
+        raise ClipError(f"{target} is neither a clip (no time_syn/) nor a data root with clips")
+    clips_by_variant: Dict[str, List[ClipStamps]] = {}
+    for path in paths:
+        if (path / schema.IN_PROGRESS_MARKER).exists():
+            continue  # still being recorded
+        stamps = read_clip_stamps(path)
+        clips_by_variant.setdefault(stamps.variant, []).append(stamps)
+    if not clips_by_variant:
+        raise ClipError(f"{target}: every clip is still being recorded")
+    reports = {variant: report_for(clips) for variant, clips in clips_by_variant.items()}
+    out_dir = pathlib.Path(out_dir) if out_dir else (target / REPORT_FOLDER if is_root
+                                                     else target / "preprocess" / REPORT_FOLDER)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    sections = [paper_table(reports)]
+    for variant, report in reports.items():
+        sections.append(f"{variant}: {report['clips']} clip(s), {report['frames']} frames\n" + topic_table(report))
+        if "ground_truth_error" in report:
+            sections.append(f"{variant}: ground-truth synchronization error (simulator time code)\n"
+                            + topic_table(report, "ground_truth_error"))
+        drops = [d for d in report["drops"] if d]
+        if drops:
+            sections.append(f"{variant}: drops from the recording report\n"
+                            + "\n".join(f"  {k}: {v}" for d in drops for k, v in d.items()))
+    text = "\n\n".join(sections)
+    written = plot_latencies(clips_by_variant, out_dir) if plots else []
+    atomic_write_bytes(out_dir / "sync_report.json",
+                       json.dumps({"target": str(target), "variants": reports}, indent=1).encode(), fsync=False)
+    atomic_write_bytes(out_dir / "sync_report.txt", (text + "\n").encode(), fsync=False)
+    return {"variants": reports, "plots": [str(p) for p in written]}, text, out_dir
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    parser = argparse.ArgumentParser(prog="sync_report.py", description=__doc__.split("\n\n")[0])
+    parser.add_argument("target", help="a clip folder or a data root")
+    parser.add_argument("--out", help="output folder (default <clip>/preprocess/sync_report or <root>/sync_report)")
+    parser.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    args = parser.parse_args(argv)
+    try:
+        _, text, out_dir = build_report(args.target, args.out, plots=not args.no_plots)
+    except ClipError as err:
+        print(f"sync_report: error: {err}", file=sys.stderr)
+        return 1
+    print(text)
+    print(f"\nsync_report: written to {out_dir}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,80 @@
+#!/usr/bin/env python3
+"""rosrun surgsync detached_match.py <raw_dir> [--fps 30] [--out <data_root>] [--k 1] [--interpolate linear]
+
+Matches an offline raw log (raw_logger) into a raw clip, offline variant. Logic: surgsync.detached_match.
+"""
+import argparse
+import json
+import pathlib
+import sys
+
+from tqdm import tqdm
+
+from surgsync.clip.errors import ClipError
+from surgsync.detached_match import INTERPOLATIONS, MatchError, MatchOptions, run_match
+from surgsync.rawlog import RawLogError
+
+
+def parse_args(argv):
+    parser = argparse.ArgumentParser(prog="detached_match.py", description=__doc__.splitlines()[2])
+    parser.add_argument("raw_dir", type=pathlib.Path, help="<data_root>/offline_raw/<n>/ written by raw_logger")
+    parser.add_argument("--fps", type=float, default=None,
+                        help="reference timeline rate in Hz (default: the left camera's rate)")
+    parser.add_argument("--out", type=pathlib.Path, default=None,
+                        help="data root of the clip: <out>/offline_data/<n>/ (default: the raw log's data root)")
+    parser.add_argument("--k", type=int, default=1, help="closest samples kept per topic (time_syn, latency)")
+    parser.add_argument("--interpolate", choices=INTERPOLATIONS, default="linear",
+                        help="value at exactly the reference stamp (linear/slerp) or the closest sample (none)")
+    defaults = MatchOptions()
+    parser.add_argument("--workers", type=int, default=defaults.workers, help="PNG encoder processes")
+    parser.add_argument("--png-compression", type=int, default=defaults.png_compression, choices=range(10),
+                        metavar="0-9", help="PNG compression level (1: fast)")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    return parser.parse_args(argv)
+
+
+def main(argv=None) -> int:
+    args = parse_args(argv)
+    raw_dir = args.raw_dir
+    # <data_root>/offline_raw/<n> -> <data_root>
+    data_root = args.out if args.out is not None else raw_dir.resolve().parent.parent
+    options = MatchOptions(fps=args.fps, k=args.k, interpolate=args.interpolate, workers=args.workers,
+                           png_compression=args.png_compression)
+    bar = None
+
+    def progress(done, total):
+        nonlocal bar
+        if args.no_progress:
+            return
+        if bar is None:
+            bar = tqdm(total=total, initial=done, unit="frame", desc="detached_match", file=sys.stderr)
+        bar.update(done - bar.n)
+
+    try:
+        result = run_match(raw_dir, data_root, options, progress=progress,
+                           log=lambda line: print(f"detached_match: {line}", file=sys.stderr))
+    except (MatchError, RawLogError, ClipError, OSError) as err:
+        print(f"detached_match: error: {err}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("detached_match: interrupted; run the same command again to resume", file=sys.stderr)
+        return 130
+    finally:
+        if bar is not None:
+            bar.close()
+    report = result.report
+    print(f"detached_match: {result.frames} frames at {report['fps']:.3f} Hz -> {result.clip_dir}"
+          f" ({result.resumed_frames} resumed); {report['elapsed_s']:.1f} s for "
+          f"{report['window']['duration_s']:.1f} s recorded")
+    for line in report["cut"]:
+        print(f"detached_match: cut: {line}")
+    overall = report["latency"].get("all_kinematic_topics")
+    if overall:
+        print(f"detached_match: kinematic latency |stamp - reference| mean {overall['mean_ms']:.3f} ± "
+              f"{overall['std_ms']:.3f} ms, median {overall['median_ms']:.3f} ms, max {overall['max_ms']:.3f} ms "
+              f"over {overall['count']} samples (report: {result.clip_dir / 'match_report.json'})")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

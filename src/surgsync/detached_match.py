@@ -1,0 +1,460 @@
+"""Detached matching: an offline raw log -> a raw clip, offline variant (the paper's Algorithm 2).
+
+A uniform reference timeline at ``fps`` (default: the left camera's rate) runs between the latest
+first stamp and the earliest last stamp of all streams (contact excluded: it is held). Each
+reference time selects the left frame closest in stamp; that frame's header stamp is the clip's
+master clock (``image_left_stamp``), and every other stream is matched to it: the closest right and
+side frames, per kinematic topic the k closest samples and, with interpolation, the value at exactly
+the reference stamp (linear; slerp for orientations), contact held. A grid time that selects the
+same left frame as the previous one is skipped, so left stamps strictly increase.
+
+``plan_match`` is pure (numbers in, numbers out); ``run_match`` does the I/O: frames are decoded
+once, PNGs are encoded in worker processes with a bounded number of frames in flight, and a re-run
+resumes an unfinished clip of the same raw log and options.
+"""
+from __future__ import annotations
+
+import concurrent.futures
+import dataclasses
+import json
+import math
+import multiprocessing
+import os
+import pathlib
+import shutil
+import time
+from typing import Callable, Dict, List, Optional, Sequence, Tuple
+
+import cv2
+import numpy as np
+
+from . import matching
+from .clip import schema
+from .clip.errors import ClipError
+from .clip.io import atomic_write_json
+from .clip.writer import ClipWriter, encode_png, next_clip_dir
+from .raw_recording import CameraStream, KinStream, RawRecording, read_mjpeg_frame
+from .rawlog import KinMessageType, RawLogError
+
+OFFLINE_DATASET = "offline_data"
+SOURCE_FILE = "match_source.json"
+REPORT_FILE = "match_report.json"
+INTERPOLATIONS = ("linear", "none")
+#: Pose values are position (3) then orientation x y z w (4): the quaternion columns.
+POSE_QUATERNION_COLUMNS = slice(3, 7)
+
+
+class MatchError(Exception):
+    """The raw log cannot be matched as asked (no overlap, bad option, existing output...)."""
+
+
+@dataclasses.dataclass(frozen=True)
+class MatchOptions:
+    fps: Optional[float] = None  # None: the left camera's median rate
+    k: int = 1
+    interpolate: str = "linear"
+    workers: int = max(1, (os.cpu_count() or 1))
+    png_compression: int = 1
+
+    def check(self) -> None:
+        if self.fps is not None and not (self.fps > 0 and math.isfinite(self.fps)):
+            raise MatchError(f"--fps must be a positive number, got {self.fps}")
+        if self.k < 1:
+            raise MatchError(f"--k must be at least 1, got {self.k}")
+        if self.interpolate not in INTERPOLATIONS:
+            raise MatchError(f"--interpolate must be one of {INTERPOLATIONS}, got {self.interpolate!r}")
+        if self.workers < 1:
+            raise MatchError(f"--workers must be at least 1, got {self.workers}")
+
+    def identity(self) -> dict:
+        """What must agree for a re-run to resume a clip (workers and compression may change)."""
+        return {"fps": self.fps, "k": self.k, "interpolate": self.interpolate}
+
+
+# --- planning (pure) ---------------------------------------------------------------------------
+
+@dataclasses.dataclass(frozen=True)
+class TopicMatch:
+    """One kinematic topic in one frame: values to write and the stamps they came from."""
+
+    values: np.ndarray
+    stamp_ns: int  # the sample whose stamp goes into time_syn (closest; nearest of the pair)
+    k_closest_ns: Tuple[int, ...]
+    bracket_ns: Optional[Tuple[int, int]]  # interpolation pair, None without interpolation
+
+
+@dataclasses.dataclass(frozen=True)
+class FramePlan:
+    index: int
+    grid_ns: int
+    reference_ns: int  # the left frame's stamp: the master clock
+    frames: Dict[str, int]  # camera -> frame number in its video
+    frame_stamps_ns: Dict[str, int]
+    topics: Dict[Tuple[str, str], TopicMatch]  # (arm, clip_topic) -> match
+    contact: Dict[str, int]  # PSM -> 0/1
+    contact_stamps_ns: Dict[str, int]
+
+
+@dataclasses.dataclass(frozen=True)
+class MatchPlan:
+    fps: float
+    start_ns: int
+    end_ns: int
+    grid_points: int
+    frames: List[FramePlan]
+    skipped_duplicates: int
+
+
+def _nearest_within(stamps_ns: np.ndarray, t_ns: int) -> Optional[int]:
+    index = matching.closest_index(stamps_ns, t_ns)
+    return index if abs(int(stamps_ns[index]) - t_ns) <= schema.STAMP_WINDOW_NS else None
+
+
+def match_topic(stream: KinStream, t_ns: int, k: int, interpolate: str) -> Optional[TopicMatch]:
+    """The k closest samples of one topic and its value at t_ns (None: no sample close enough)."""
+    stamps = stream.stamps_ns
+    nearest = _nearest_within(stamps, t_ns)
+    if nearest is None:
+        return None
+    k_closest = tuple(int(stamps[i]) for i in matching.k_closest_indices(stamps, t_ns, k))
+    if interpolate == "linear":
+        quaternions = POSE_QUATERNION_COLUMNS if stream.log.message_type is KinMessageType.POSE else None
+        result = matching.interpolate_columns(stamps, stream.log.values, t_ns, quaternions)
+        if result is not None and all(abs(int(stamps[i]) - t_ns) <= schema.STAMP_WINDOW_NS
+                                      for i in (result.i0, result.i1)):
+            return TopicMatch(values=result.value, stamp_ns=int(stamps[nearest]), k_closest_ns=k_closest,
+                              bracket_ns=(int(stamps[result.i0]), int(stamps[result.i1])))
+        return None  # no sample on one side within reach: no extrapolation
+    return TopicMatch(values=np.array(stream.log.values[nearest], dtype=float), stamp_ns=int(stamps[nearest]),
+                      k_closest_ns=k_closest, bracket_ns=None)
+
+
+def plan_match(recording: RawRecording, options: MatchOptions) -> MatchPlan:
+    spans = recording.spans_ns()
+    window = matching.overlap(list(spans.values()))
+    if window is None:
+        detail = ", ".join(f"{name} {first / 1e9:.3f}..{last / 1e9:.3f} s" for name, (first, last) in spans.items())
+        raise MatchError(f"the streams never overlap in time, nothing to match ({detail})")
+    left = recording.cameras["left"]
+    fps = options.fps
+    if fps is None:
+        period_ns = matching.median_period_ns(left.stamps_ns)
+        if period_ns is None or period_ns <= 0:
+            raise MatchError("the left camera has fewer than 2 frames: pass --fps explicitly")
+        fps = 1e9 / period_ns
+    grid = matching.uniform_timeline(window[0], window[1], fps)
+    left_frames = matching.closest_indices(left.stamps_ns, grid) if len(grid) else np.zeros(0, dtype=np.int64)
+    frames: List[FramePlan] = []
+    previous_left = -1
+    skipped = 0
+    for grid_ns, left_frame in zip(grid.tolist(), left_frames.tolist()):
+        if left_frame == previous_left:
+            skipped += 1
+            continue
+        previous_left = left_frame
+        reference_ns = int(left.stamps_ns[left_frame])
+        picked = {"left": left_frame}
+        picked_stamps = {"left": reference_ns}
+        for name, camera in recording.cameras.items():
+            if name == "left":
+                continue
+            index = _nearest_within(camera.stamps_ns, reference_ns)
+            if index is not None:
+                picked[name] = index
+                picked_stamps[name] = int(camera.stamps_ns[index])
+        topics = {}
+        for stream in recording.kinematics:
+            result = match_topic(stream, reference_ns, options.k, options.interpolate)
+            if result is not None:
+                topics[(stream.arm, stream.clip_topic)] = result
+        contact, contact_stamps = {}, {}
+        for arm, stream in recording.contacts.items():
+            held = matching.held_index(stream.stamps_ns, reference_ns)
+            if held is not None:
+                contact[arm] = int(stream.log.values[held][0] >= 0.5)
+                contact_stamps[arm] = int(stream.stamps_ns[held])
+        frames.append(FramePlan(index=len(frames), grid_ns=grid_ns, reference_ns=reference_ns, frames=picked,
+                                frame_stamps_ns=picked_stamps, topics=topics, contact=contact,
+                                contact_stamps_ns=contact_stamps))
+    return MatchPlan(fps=fps, start_ns=window[0], end_ns=window[1], grid_points=len(grid), frames=frames,
+                     skipped_duplicates=skipped)
+
+
+# --- per-frame records --------------------------------------------------------------------------
+
+_GROUP_FIELDS = {
+    KinMessageType.JOINT_STATE: schema.JOINT_FIELDS,
+    KinMessageType.POSE: schema.POSE_FIELDS,
+    KinMessageType.TWIST: schema.TWIST_FIELDS,
+}
+
+
+def topic_fields(message_type: KinMessageType, group_counts: Sequence[int], values: np.ndarray) -> dict:
+    """Record values -> the clip's field dict; a group the messages did not carry (NaN) is left out."""
+    fields, start = {}, 0
+    for name, count in zip(_GROUP_FIELDS[message_type], group_counts):
+        group = values[start:start + count]
+        start += count
+        if count and np.all(np.isfinite(group)):
+            fields[name] = [float(v) for v in group]
+    return fields
+
+
+def arm_rates_hz(recording: RawRecording) -> Dict[str, float]:
+    """Each arm's observed publishing rate (measured_js), for measured_frequency."""
+    rates = {}
+    for stream in recording.kinematics:
+        if stream.clip_topic == "measured_js":
+            period_ns = matching.median_period_ns(stream.stamps_ns)
+            if period_ns:
+                rates[stream.arm] = 1e9 / period_ns
+    return rates
+
+
+def frame_records(recording: RawRecording, frame: FramePlan, rates_hz: Dict[str, float]) -> dict:
+    """kinematic/<ARM>, time_syn and contact records of one frame (JSON-ready)."""
+    layouts = {(s.arm, s.clip_topic): s.log for s in recording.kinematics}
+    arms = sorted({s.arm for s in recording.kinematics} | set(schema.REQUIRED_ARMS))
+    kinematics, stamps, extra_interp, extra_k = {}, {}, {}, {}
+    for arm in arms:
+        topics = {}
+        for (topic_arm, topic), match in frame.topics.items():
+            if topic_arm != arm:
+                continue
+            log = layouts[(arm, topic)]
+            fields = topic_fields(log.message_type, log.group_counts, match.values)
+            if fields:
+                topics[topic] = fields
+                stamps.setdefault(arm, {})[topic] = match.stamp_ns
+                if match.bracket_ns is not None:
+                    extra_interp.setdefault(arm, {})[topic] = {
+                        "before_stamp": schema.stamp_to_dict(match.bracket_ns[0]),
+                        "after_stamp": schema.stamp_to_dict(match.bracket_ns[1]),
+                        "residual_ns": match.stamp_ns - frame.reference_ns}
+                if len(match.k_closest_ns) > 1:
+                    extra_k.setdefault(arm, {})[topic] = [schema.stamp_to_dict(s) for s in match.k_closest_ns]
+        kinematics[arm] = schema.kinematic_record(arm, topics, rates_hz.get(arm))
+    extra = {"reference_grid_ns": frame.grid_ns,
+             "contact_stamps": {arm: schema.stamp_to_dict(s) for arm, s in frame.contact_stamps_ns.items()}}
+    if extra_interp:
+        extra["interpolation"] = extra_interp
+    if extra_k:
+        extra["k_closest_stamps"] = extra_k
+    time_syn = schema.time_syn_record(frame.frame_stamps_ns, stamps, extra)
+    return {"kinematics": kinematics, "time_syn": time_syn, "contact": dict(frame.contact)}
+
+
+def latency_statistics(plan: MatchPlan) -> dict:
+    """|stamp - reference| per topic over every frame and each of the k closest samples, in ms."""
+    per_topic: Dict[str, List[int]] = {}
+    for frame in plan.frames:
+        for name, stamp in frame.frame_stamps_ns.items():
+            if name != "left":
+                per_topic.setdefault(f"image/{name}", []).append(abs(stamp - frame.reference_ns))
+        for (arm, topic), match in frame.topics.items():
+            per_topic.setdefault(f"{arm}/{topic}", []).extend(abs(s - frame.reference_ns) for s in match.k_closest_ns)
+
+    def summary(deltas_ns: List[int]) -> dict:
+        values_ms = np.asarray(deltas_ns, dtype=float) / 1e6
+        return {"count": int(values_ms.size), "mean_ms": float(values_ms.mean()), "std_ms": float(values_ms.std()),
+                "median_ms": float(np.median(values_ms)), "max_ms": float(values_ms.max())}
+
+    out = {topic: summary(deltas) for topic, deltas in sorted(per_topic.items()) if deltas}
+    every = [d for topic, deltas in per_topic.items() if not topic.startswith("image/") for d in deltas]
+    if every:
+        out["all_kinematic_topics"] = summary(every)
+    return out
+
+
+# --- output ------------------------------------------------------------------------------------
+
+def _find_resumable(data_root: pathlib.Path, raw_dir: pathlib.Path, options: MatchOptions) -> Optional[pathlib.Path]:
+    """An unfinished clip made from the same raw log with the same options, if any."""
+    parent = data_root / OFFLINE_DATASET
+    if not parent.is_dir():
+        return None
+    wanted = {"raw_dir": str(raw_dir.resolve()), "options": options.identity()}
+    for clip in sorted((p for p in parent.iterdir() if p.name.isdigit()), key=lambda p: int(p.name)):
+        try:
+            source = json.loads((clip / SOURCE_FILE).read_text())
+        except (OSError, ValueError):
+            continue
+        if source == wanted:
+            if (clip / schema.IN_PROGRESS_MARKER).exists():
+                return clip
+            raise MatchError(f"{raw_dir} was already matched with these options into {clip} (remove that clip "
+                             "to match again)")
+    return None
+
+
+def _copy_calibration(recording: RawRecording, writer: ClipWriter) -> List[str]:
+    """camera_calibration/ from the raw log (configured files, else the received camera_info)."""
+    copied = []
+    for folder in ("camera_calibration", "camera_info"):
+        source = recording.path / folder
+        if (source / "left.yaml").is_file():
+            for name in ("left.yaml", "right.yaml", "stereo_calib_params.json"):
+                if (source / name).is_file():
+                    shutil.copyfile(source / name, writer.path / schema.CALIBRATION_FOLDER / name)
+                    copied.append(f"{folder}/{name}")
+            return copied
+    raise MatchError(f"{recording.path}: no left.yaml in camera_calibration/ or camera_info/ (camera_info never "
+                     "received?): the clip format needs the left camera's calibration")
+
+
+def _clip_meta(recording: RawRecording) -> dict:
+    try:
+        raw = json.loads((recording.path / "meta/meta_data.json").read_text())
+    except (OSError, ValueError):
+        raw = {}
+    tools = {arm: tool for arm, tool in (raw.get("tool") or {}).items() if tool}
+    extra = {key: value for key, value in raw.items()
+             if key not in ("user_id", "operator_skill_level", "case_type", "tool", "failure", "recovery")}
+    return schema.meta_data_record(user_id=raw.get("user_id"), skill_level=raw.get("operator_skill_level"),
+                                   case_type=raw.get("case_type"), tools=tools, recorder="surgsync detached_match",
+                                   raw_log=str(recording.path), **extra)
+
+
+# The clip writer the worker processes use: set before the pool forks, so each worker inherits it
+# (constructing one per worker would race on the in-progress marker).
+_WORKER: Dict[str, object] = {}
+
+
+def _worker_init() -> None:
+    cv2.setNumThreads(1)  # one process per core already
+
+
+def _worker_write(index: int, records: dict, images: Dict[str, object]) -> int:
+    """Decode (mjpeg byte ranges) or take (decoded arrays) each image, write every file of the frame."""
+    writer: ClipWriter = _WORKER["writer"]
+    decoded = {}
+    for stream, source in images.items():
+        if isinstance(source, tuple):
+            path, offset, size = source
+            decoded[stream] = read_mjpeg_frame(pathlib.Path(path), offset, size)
+        else:
+            decoded[stream] = source
+    writer.write_frame(index, records["kinematics"], records["time_syn"], records["contact"], images=decoded)
+    return index
+
+
+class _SequentialDecoder:
+    """Frames of a container video (ffv1) in increasing order, each decoded once."""
+
+    def __init__(self, camera: CameraStream):
+        self.camera = camera
+        self.capture = cv2.VideoCapture(str(camera.video_path), cv2.CAP_FFMPEG)
+        if not self.capture.isOpened():
+            raise RawLogError(f"{camera.video_path}: cannot be opened as a video")
+        self.position = -1
+        self.image = None
+
+    def frame(self, number: int) -> np.ndarray:
+        while self.position < number:
+            ok, self.image = self.capture.read()
+            if not ok:
+                raise RawLogError(f"{self.camera.video_path}: cannot decode frame {self.position + 1}")
+            self.position += 1
+        return self.image
+
+
+@dataclasses.dataclass
+class MatchResult:
+    clip_dir: pathlib.Path
+    frames: int
+    resumed_frames: int
+    report: dict
+
+
+def run_match(raw_dir, data_root, options: MatchOptions,
+              progress: Optional[Callable[[int, int], None]] = None,
+              log: Callable[[str], None] = print) -> MatchResult:
+    """Match a raw log into <data_root>/offline_data/<n>/; progress(done, total) after each frame."""
+    options.check()
+    started = time.monotonic()
+    raw_dir = pathlib.Path(raw_dir)
+    recording = RawRecording.open(raw_dir)
+    for note in recording.notes:
+        log(f"note: {note}")
+    for stream_id in recording.empty_streams:
+        log(f"warning: {stream_id} recorded nothing; it is absent from the clip")
+    plan = plan_match(recording, options)
+    if not plan.frames:
+        raise MatchError("the overlap of the streams holds no left frame: nothing to match")
+    data_root = pathlib.Path(data_root)
+    clip_dir = _find_resumable(data_root, raw_dir, options)
+    resumed = clip_dir is not None
+    try:
+        if clip_dir is None:
+            clip_dir = next_clip_dir(data_root, OFFLINE_DATASET)
+        writer = ClipWriter(clip_dir, variant=schema.Variant.OFFLINE, png_compression=options.png_compression,
+                            resume=resumed)
+    except (ClipError, OSError) as err:
+        raise MatchError(f"cannot create the clip under {data_root}: {err}") from err
+    atomic_write_json(clip_dir / SOURCE_FILE, {"raw_dir": str(raw_dir.resolve()), "options": options.identity()})
+    calibration = _copy_calibration(recording, writer)
+    hand_eye = sorted((recording.path / "hand_eye_calibration").glob("*.json"))
+    writer.copy_hand_eye(hand_eye)
+    done = writer.complete_frames()
+    todo = [frame for frame in plan.frames if frame.index not in done]
+    if resumed:
+        log(f"resuming {clip_dir}: {len(plan.frames) - len(todo)} of {len(plan.frames)} frames already written")
+    rates = arm_rates_hz(recording)
+    decoders = {name: _SequentialDecoder(camera) for name, camera in recording.cameras.items()
+                if camera.codec != "mjpeg"}
+    in_flight_limit = 2 * options.workers  # bounded memory: at most this many frames' images queued
+    completed = len(plan.frames) - len(todo)
+    context = multiprocessing.get_context("fork")
+    _WORKER["writer"] = writer
+    with concurrent.futures.ProcessPoolExecutor(options.workers, mp_context=context,
+                                                initializer=_worker_init) as pool:
+        pending = set()
+        for frame in todo:
+            images = {}
+            for name, number in frame.frames.items():
+                camera = recording.cameras[name]
+                if camera.codec == "mjpeg":
+                    table = camera.timetable
+                    images[name] = (str(camera.video_path), int(table.byte_offsets[number]),
+                                    int(table.byte_sizes[number]))
+                else:
+                    images[name] = decoders[name].frame(number)
+            pending.add(pool.submit(_worker_write, frame.index, frame_records(recording, frame, rates), images))
+            if len(pending) >= in_flight_limit:
+                finished, pending = concurrent.futures.wait(pending, return_when=concurrent.futures.FIRST_COMPLETED)
+                completed += _collect(finished)
+                if progress:
+                    progress(completed, len(plan.frames))
+        for future in concurrent.futures.as_completed(pending):
+            completed += _collect([future])
+            if progress:
+                progress(completed, len(plan.frames))
+    elapsed_s = time.monotonic() - started
+    recorded_s = (plan.end_ns - plan.start_ns) / 1e9
+    report = {
+        "raw_dir": str(raw_dir), "clip_dir": str(clip_dir), "options": options.identity(),
+        "fps": plan.fps, "frames": len(plan.frames), "grid_points": plan.grid_points,
+        "skipped_duplicate_left_frames": plan.skipped_duplicates,
+        "window": {"start_ns": plan.start_ns, "end_ns": plan.end_ns, "duration_s": recorded_s},
+        "cut": recording.notes, "clean_stop": recording.clean_stop, "empty_streams": recording.empty_streams,
+        "contact_sensors": sorted(recording.contacts), "calibration_from": calibration,
+        "hand_eye_files": [p.name for p in hand_eye],
+        "latency": latency_statistics(plan),
+        "elapsed_s": elapsed_s, "elapsed_per_recorded_s": elapsed_s / recorded_s if recorded_s > 0 else None,
+        "resumed_frames": len(plan.frames) - len(todo), "workers": options.workers,
+    }
+    atomic_write_json(clip_dir / REPORT_FILE, report)
+    writer.finalize(_clip_meta(recording))
+    return MatchResult(clip_dir=clip_dir, frames=len(plan.frames), resumed_frames=len(plan.frames) - len(todo),
+                       report=report)
+
+
+def _collect(futures) -> int:
+    for future in futures:
+        try:
+            future.result()
+        except (RawLogError, ClipError, OSError) as err:
+            raise MatchError(str(err)) from err
+        except concurrent.futures.process.BrokenProcessPool as err:
+            raise MatchError(f"a PNG worker process died ({err}); run again to resume") from err
+    return len(futures)

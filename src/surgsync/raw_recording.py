@@ -1,0 +1,237 @@
+"""An offline raw log folder (docs/raw_log_format.md) opened and checked as a whole.
+
+``RawRecording.open(raw_dir)`` reads the stream manifest, every kinematic log and every camera's
+timetable, checks that each video holds the frames its timetable lists, and collects what a crash
+cut (``notes``) instead of failing on it. Bad input raises RawLogError with one line naming the
+file and the problem.
+"""
+from __future__ import annotations
+
+import dataclasses
+import json
+import pathlib
+from typing import Dict, List
+
+import cv2
+import numpy as np
+
+from .rawlog import KinLog, RawLogError, Timetable, first_non_monotonic, read_kin_log, read_timetable
+
+STREAMS_FILE = "meta/streams.json"
+END_TIMES_FILE = "meta/end_times.json"
+JPEG_END_OF_IMAGE = b"\xff\xd9"
+
+
+@dataclasses.dataclass(frozen=True)
+class CameraStream:
+    name: str  # clip stream name: left, right, side
+    topic: str
+    video_path: pathlib.Path
+    codec: str
+    timetable: Timetable  # cut to the frames the video really holds
+
+    @property
+    def stamps_ns(self) -> np.ndarray:
+        return self.timetable.stamps_ns
+
+
+@dataclasses.dataclass(frozen=True)
+class KinStream:
+    id: str  # "PSM1/measured_js"
+    arm: str
+    clip_topic: str  # key of surgsync.clip.schema.KINEMATIC_TOPICS, or "contact"
+    topic: str
+    log: KinLog
+
+    @property
+    def stamps_ns(self) -> np.ndarray:
+        return self.log.stamps_ns
+
+
+@dataclasses.dataclass
+class RawRecording:
+    path: pathlib.Path
+    cameras: Dict[str, CameraStream]
+    kinematics: List[KinStream]
+    contacts: Dict[str, KinStream]  # by PSM
+    clean_stop: bool  # the logger wrote end_times.json (stopped normally)
+    notes: List[str]  # what was cut or is missing, one line each
+    empty_streams: List[str]  # listed streams that recorded nothing
+
+    @classmethod
+    def open(cls, raw_dir) -> "RawRecording":
+        path = pathlib.Path(raw_dir)
+        if not path.is_dir():
+            raise RawLogError(f"{path}: no such raw log folder")
+        manifest_path = path / STREAMS_FILE
+        try:
+            manifest = json.loads(manifest_path.read_text())
+            entries = manifest["streams"]
+        except FileNotFoundError as err:
+            raise RawLogError(f"{manifest_path} is missing: {path} is not a raw_logger folder") from err
+        except (OSError, ValueError, KeyError, TypeError) as err:
+            raise RawLogError(f"{manifest_path}: corrupt stream manifest ({err})") from err
+        clean_stop = (path / END_TIMES_FILE).is_file()
+        recording = cls(path=path, cameras={}, kinematics=[], contacts={}, clean_stop=clean_stop, notes=[],
+                        empty_streams=[])
+        if not clean_stop:
+            recording.notes.append("the logger did not stop cleanly (no meta/end_times.json): everything up to "
+                                   "its last flush is used")
+        for entry in entries:
+            try:
+                if entry["kind"] == "image":
+                    recording._add_camera(entry)
+                else:
+                    recording._add_kinematic(entry)
+            except (KeyError, TypeError) as err:
+                raise RawLogError(f"{manifest_path}: stream entry without {err}: {entry}") from err
+        if "left" not in recording.cameras:
+            raise RawLogError(f"{path}: the left camera recorded no frames; it is the reference clock, "
+                              "nothing can be matched")
+        return recording
+
+    def _add_camera(self, entry: dict) -> None:
+        name = entry["clip_topic"]
+        video_path = self.path / entry["file"]
+        timetable_path = self.path / entry["timetable"]
+        if not timetable_path.exists() and not video_path.exists():
+            self.empty_streams.append(entry["id"])
+            return
+        if not timetable_path.exists():
+            raise RawLogError(f"{timetable_path} is missing (the video {video_path.name} has no frame stamps)")
+        if not video_path.exists():
+            timetable = read_timetable(timetable_path)
+            if len(timetable) == 0:
+                self.empty_streams.append(entry["id"])
+                return
+            raise RawLogError(f"{video_path} is missing ({timetable_path.name} lists {len(timetable)} frames)")
+        timetable = read_timetable(timetable_path)
+        if timetable.dropped_partial_line:
+            self.notes.append(f"{timetable_path.name}: a partial last line was cut")
+        timetable = self._check_video(entry["codec"], video_path, timetable)
+        if len(timetable) == 0:
+            self.empty_streams.append(entry["id"])
+            return
+        _check_monotonic(timetable.stamps_ns, str(timetable_path))
+        self.cameras[name] = CameraStream(name=name, topic=entry["topic"], video_path=video_path,
+                                          codec=entry["codec"], timetable=timetable)
+
+    def _check_video(self, codec: str, video_path: pathlib.Path, timetable: Timetable) -> Timetable:
+        """The timetable cut to the frames the video holds; a mismatch after a clean stop is an error."""
+        if codec == "mjpeg":
+            return self._check_mjpeg(video_path, timetable)
+        frames = _count_frames(video_path)
+        if frames == len(timetable):
+            return timetable
+        if timetable.finalized and self.clean_stop:
+            raise RawLogError(f"{video_path}: the video has {frames} frames but its timetable lists "
+                              f"{len(timetable)}: the files do not belong together or one is damaged")
+        if frames > len(timetable):
+            self.notes.append(f"{video_path.name}: {frames - len(timetable)} frame(s) without a timetable "
+                              "entry at the end were cut")
+            return timetable
+        self.notes.append(f"{video_path.name}: the last {len(timetable) - frames} frame(s) listed in the "
+                          "timetable were not in the video (unfinished at the crash) and were cut")
+        return _cut(timetable, frames)
+
+    def _check_mjpeg(self, video_path: pathlib.Path, timetable: Timetable) -> Timetable:
+        if timetable.byte_offsets is None:
+            raise RawLogError(f"{timetable.path}: an mjpeg timetable needs byte_offset/byte_size per frame")
+        size = video_path.stat().st_size
+        ends = timetable.byte_offsets + timetable.byte_sizes
+        expected = np.concatenate([[0], ends[:-1]]) if len(ends) else ends
+        if len(ends) and np.any(timetable.byte_offsets != expected):
+            bad = int(np.nonzero(timetable.byte_offsets != expected)[0][0])
+            raise RawLogError(f"{timetable.path}: frame {bad} does not start where frame {bad - 1} ends: "
+                              "the timetable does not match the video")
+        complete = int(np.searchsorted(ends, size, side="right"))
+        listed_end = int(ends[-1]) if len(ends) else 0
+        if complete == len(timetable) and listed_end == size:
+            if len(ends):
+                _check_jpeg_end(video_path, listed_end)
+            return timetable
+        if self.clean_stop and timetable.finalized:
+            raise RawLogError(f"{video_path}: {size} bytes, but its timetable lists {len(timetable)} frames "
+                              f"ending at byte {listed_end}: the timetable does not match the video's frame count")
+        if complete < len(timetable):
+            self.notes.append(f"{video_path.name}: the last {len(timetable) - complete} frame(s) were "
+                              "unfinished at the crash and were cut")
+            timetable = _cut(timetable, complete)
+        if size > listed_end:
+            self.notes.append(f"{video_path.name}: {size - listed_end} bytes after the last listed frame "
+                              "(a frame whose timetable line was not written) were cut")
+        if len(timetable):
+            _check_jpeg_end(video_path, int(timetable.byte_offsets[-1] + timetable.byte_sizes[-1]))
+        return timetable
+
+    def _add_kinematic(self, entry: dict) -> None:
+        log_path = self.path / entry["file"]
+        if not log_path.exists():
+            self.empty_streams.append(entry["id"])  # created at the first sample
+            return
+        log = read_kin_log(log_path)
+        if log.truncated_bytes:
+            self.notes.append(f"{log_path.name}: a partial last record ({log.truncated_bytes} bytes) was cut")
+        if len(log) == 0:
+            self.empty_streams.append(entry["id"])
+            return
+        _check_monotonic(log.stamps_ns, str(log_path))
+        if np.any(log.stamps_ns == 0):
+            raise RawLogError(f"{log_path}: holds samples stamped 0 (invalid dVRK data); they cannot be matched")
+        stream = KinStream(id=entry["id"], arm=entry["arm"], clip_topic=entry["clip_topic"],
+                           topic=entry["topic"], log=log)
+        if entry["kind"] == "contact":
+            self.contacts[stream.arm] = stream
+        else:
+            self.kinematics.append(stream)
+
+    def spans_ns(self) -> Dict[str, tuple]:
+        """(first, last) stamp of every stream that takes part in the overlap (not contact: held)."""
+        spans = {f"camera {name}": (int(c.stamps_ns[0]), int(c.stamps_ns[-1])) for name, c in self.cameras.items()}
+        for stream in self.kinematics:
+            spans[stream.id] = (int(stream.stamps_ns[0]), int(stream.stamps_ns[-1]))
+        return spans
+
+
+def _cut(timetable: Timetable, count: int) -> Timetable:
+    return dataclasses.replace(
+        timetable, stamps_ns=timetable.stamps_ns[:count], receive_ns=timetable.receive_ns[:count],
+        byte_offsets=None if timetable.byte_offsets is None else timetable.byte_offsets[:count],
+        byte_sizes=None if timetable.byte_sizes is None else timetable.byte_sizes[:count])
+
+
+def _check_monotonic(stamps_ns: np.ndarray, what: str) -> None:
+    bad = first_non_monotonic(stamps_ns)
+    if bad is not None:
+        raise RawLogError(f"{what}: stamps go backwards at entry {bad} ({stamps_ns[bad - 1]} -> "
+                          f"{stamps_ns[bad]} ns): clock jump or mixed-up files")
+
+
+def _check_jpeg_end(video_path: pathlib.Path, end: int) -> None:
+    with open(video_path, "rb") as handle:
+        handle.seek(end - 2)
+        if handle.read(2) != JPEG_END_OF_IMAGE:
+            raise RawLogError(f"{video_path}: the frame ending at byte {end} has no JPEG end marker: corrupt video")
+
+
+def _count_frames(video_path: pathlib.Path) -> int:
+    """Frames OpenCV can demux from a container video (one pass; used for ffv1 only)."""
+    capture = cv2.VideoCapture(str(video_path), cv2.CAP_FFMPEG)
+    if not capture.isOpened():
+        raise RawLogError(f"{video_path}: cannot be opened as a video (corrupt or empty)")
+    count = 0
+    while capture.grab():
+        count += 1
+    capture.release()
+    return count
+
+
+def read_mjpeg_frame(video_path: pathlib.Path, offset: int, size: int) -> np.ndarray:
+    """Decode one frame of an mjpeg raw video by its byte range (from the timetable)."""
+    with open(video_path, "rb") as handle:
+        handle.seek(offset)
+        data = handle.read(size)
+    image = cv2.imdecode(np.frombuffer(data, dtype=np.uint8), cv2.IMREAD_COLOR)
+    if image is None:
+        raise RawLogError(f"{video_path}: the frame at byte {offset} ({size} bytes) is not a decodable JPEG")
+    return image

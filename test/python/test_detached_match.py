@@ -1,0 +1,196 @@
+"""surgsync.detached_match on synthetic raw logs: clip layout, exact interpolation, held contact,
+resume, crash cuts and the clear errors."""
+import json
+import math
+
+import cv2
+import numpy as np
+import pytest
+
+import raw_log_factory as factory
+from surgsync import detached_match
+from surgsync.clip import RawClip, errors, validate_clip
+from surgsync.detached_match import MatchError, MatchOptions, run_match
+from surgsync.rawlog import RawLogError
+
+
+def _run(raw, root, **kwargs):
+    options = MatchOptions(workers=1, **kwargs)
+    lines = []
+    return run_match(raw, root, options, log=lines.append), lines
+
+
+def _json(path):
+    return json.loads(path.read_text())
+
+
+def test_clip_is_valid_offline_variant(tmp_path):
+    raw = factory.make_raw_log(tmp_path)
+    result, _ = _run(raw, tmp_path)
+    assert result.clip_dir == tmp_path / "offline_data" / "0"
+    assert errors(validate_clip(result.clip_dir)) == []
+    assert (result.clip_dir / "image" / "side1" / "0.png").is_file()
+    assert not (result.clip_dir / "image" / "side").exists()
+    assert len(RawClip(result.clip_dir)) == result.frames
+    meta = _json(result.clip_dir / "meta_data.json")
+    assert meta["user_id"] == "7" and meta["case_type"] == "Digital Simulation"
+
+
+def test_each_frame_holds_the_image_its_stamp_names(tmp_path):
+    raw = factory.make_raw_log(tmp_path)
+    result, _ = _run(raw, tmp_path)
+    left_stamps = factory.camera_stamps(30.0, 1.0, 0)
+    right_stamps = factory.camera_stamps(30.0, 1.0, 2_000_000)
+    for index in range(result.frames):
+        time_syn = _json(result.clip_dir / "time_syn" / f"{index}.json")
+        for folder, key, stamps in (("left", "image_left_stamp", left_stamps),
+                                    ("right", "image_right_stamp", right_stamps)):
+            stamp = time_syn[key]["sec"] * 10**9 + time_syn[key]["nsec"]
+            number = int(np.nonzero(stamps == stamp)[0][0])
+            image = cv2.imread(str(result.clip_dir / "image" / folder / f"{index}.png"))
+            assert abs(float(image.mean()) - factory.grey_level(number)) < 2.0
+
+
+def test_interpolated_kinematics_are_exact_for_linear_motion(tmp_path):
+    raw = factory.make_raw_log(tmp_path)
+    result, _ = _run(raw, tmp_path)
+    for index in (0, result.frames // 2, result.frames - 1):
+        time_syn = _json(result.clip_dir / "time_syn" / f"{index}.json")
+        t_ns = time_syn["image_left_stamp"]["sec"] * 10**9 + time_syn["image_left_stamp"]["nsec"]
+        psm2 = _json(result.clip_dir / "kinematic" / "PSM2" / f"{index}.json")[0]
+        joints = psm2["arm"]["measured_data"]["measured_js"]["position"]
+        np.testing.assert_allclose(joints, [factory.joint_value("PSM2", j, t_ns) for j in range(6)], atol=1e-12)
+        cp = psm2["arm"]["measured_data"]["measured_cp"]
+        np.testing.assert_allclose(cp["position"], factory.position_value(t_ns), atol=1e-12)
+        np.testing.assert_allclose(cp["orientation"], factory.orientation_value(t_ns), atol=1e-12)
+        assert cp["velocity"] == [0.002, 0.001, -0.003, 0.0, 0.0, factory.ANGULAR_RATE_RAD_S]
+        assert psm2["jaw"]["measured_data"]["position"] == pytest.approx([factory.joint_value("PSM2", 0, t_ns)])
+        assert psm2["measured_frequency"] == pytest.approx(1000.0)
+        interpolation = time_syn["interpolation"]["PSM2"]["measured_js"]
+        before = interpolation["before_stamp"]["sec"] * 10**9 + interpolation["before_stamp"]["nsec"]
+        after = interpolation["after_stamp"]["sec"] * 10**9 + interpolation["after_stamp"]["nsec"]
+        assert before <= t_ns <= after and after - before <= 1_000_000
+        assert abs(interpolation["residual_ns"]) <= 500_000
+
+
+def test_nearest_sample_without_interpolation(tmp_path):
+    raw = factory.make_raw_log(tmp_path)
+    result, _ = _run(raw, tmp_path, interpolate="none", k=3)
+    time_syn = _json(result.clip_dir / "time_syn" / "3.json")
+    t_ns = time_syn["image_left_stamp"]["sec"] * 10**9 + time_syn["image_left_stamp"]["nsec"]
+    stamp = time_syn["Kinematics_set_1"]["ECM"]["measured_data"]["measured_js_stamp"]
+    stamp_ns = stamp["sec"] * 10**9 + stamp["nsec"]
+    ecm = _json(result.clip_dir / "kinematic" / "ECM" / "3.json")[0]
+    assert ecm["arm"]["measured_data"]["measured_js"]["position"] == pytest.approx(
+        [factory.joint_value("ECM", j, stamp_ns) for j in range(4)], abs=0)
+    assert abs(stamp_ns - t_ns) <= 500_000
+    assert "interpolation" not in time_syn
+    assert len(time_syn["k_closest_stamps"]["ECM"]["measured_js"]) == 3
+    latency = result.report["latency"]["ECM/measured_js"]
+    assert latency["count"] == 3 * result.frames and latency["max_ms"] <= 1.5
+
+
+def test_contact_is_held_between_events(tmp_path):
+    raw = factory.make_raw_log(tmp_path)
+    result, _ = _run(raw, tmp_path)
+    for index in range(result.frames):
+        time_syn = _json(result.clip_dir / "time_syn" / f"{index}.json")
+        t_s = (time_syn["image_left_stamp"]["sec"] * 10**9 + time_syn["image_left_stamp"]["nsec"]
+               - factory.T0_NS) / 1e9
+        contact = _json(result.clip_dir / "annotation" / "contact_detection" / f"{index}.json")
+        assert contact == {"PSM1": int(0.3 <= t_s < 0.6), "PSM2": 0}
+    assert result.report["contact_sensors"] == ["PSM1"]
+
+
+def test_default_fps_is_the_left_rate_and_lower_fps_subsamples(tmp_path):
+    raw = factory.make_raw_log(tmp_path)
+    result, _ = _run(raw, tmp_path)
+    assert result.report["fps"] == pytest.approx(30.0, rel=1e-6)
+    assert result.frames == 29  # the side camera (15 Hz) starts 5 ms later and ends earlier
+    slower, _ = _run(raw, tmp_path / "slow", fps=10.0)
+    assert 9 <= slower.frames <= 10
+
+
+def test_rerun_resumes_an_unfinished_clip(tmp_path):
+    raw = factory.make_raw_log(tmp_path)
+    result, _ = _run(raw, tmp_path)
+    clip = result.clip_dir
+    # Simulate a run stopped half-way: frames 10.. never completed, the clip still in progress.
+    for index in range(10, result.frames):
+        (clip / "time_syn" / f"{index}.json").unlink()
+    (clip / ".recording_in_progress").write_text("")
+    again, lines = _run(raw, tmp_path)
+    assert again.clip_dir == clip
+    assert again.resumed_frames == 10
+    assert any("resuming" in line for line in lines)
+    assert errors(validate_clip(clip)) == []
+    with pytest.raises(MatchError, match="already matched with these options"):
+        _run(raw, tmp_path)
+
+
+def test_crash_cuts_are_reported(tmp_path):
+    raw = factory.make_raw_log(tmp_path, clean=False)
+    left = raw / "left.mjpeg"
+    data = left.read_bytes()
+    left.write_bytes(data[:-50])  # the last frame was being written when the logger died
+    kin = raw / "kin" / "PSM1_measured_js.bin"
+    kin.write_bytes(kin.read_bytes()[:-7])
+    result, lines = _run(raw, tmp_path)
+    cut = result.report["cut"]
+    assert any("did not stop cleanly" in line for line in cut)
+    assert any("left.mjpeg: the last 1 frame(s) were unfinished" in line for line in cut)
+    assert any("PSM1_measured_js.bin: a partial last record" in line for line in cut)
+    assert all(any(line.endswith(c) for line in lines) for c in cut)
+    assert errors(validate_clip(result.clip_dir)) == []
+
+
+def test_mismatched_timetable_after_clean_stop_is_an_error(tmp_path):
+    raw = factory.make_raw_log(tmp_path)
+    (raw / "right.mjpeg").write_bytes((raw / "right.mjpeg").read_bytes() + b"\xff\xd8junk")
+    with pytest.raises(RawLogError, match="does not match the video's frame count"):
+        _run(raw, tmp_path)
+
+
+def test_non_monotonic_stamps_are_an_error(tmp_path):
+    raw = factory.make_raw_log(tmp_path)
+    table_path = raw / "meta" / "left_timetable.json"
+    table = _json(table_path)
+    table[5]["timestamp_ns"], table[6]["timestamp_ns"] = table[6]["timestamp_ns"], table[5]["timestamp_ns"]
+    table_path.write_text(json.dumps(table))
+    with pytest.raises(RawLogError, match="stamps go backwards at entry 6"):
+        _run(raw, tmp_path)
+
+
+def test_streams_that_never_overlap_are_an_error(tmp_path):
+    raw = factory.make_raw_log(tmp_path)
+    table_path = raw / "meta" / "side1_timetable.json"
+    table = _json(table_path)
+    for entry in table:
+        entry["timestamp_ns"] += 5 * 10**9
+    table_path.write_text(json.dumps(table))
+    with pytest.raises(MatchError, match="never overlap"):
+        _run(raw, tmp_path)
+
+
+def test_missing_manifest_and_missing_video_are_clear(tmp_path):
+    raw = factory.make_raw_log(tmp_path)
+    (raw / "right.mjpeg").unlink()
+    with pytest.raises(RawLogError, match="right.mjpeg is missing"):
+        _run(raw, tmp_path)
+    (raw / "meta" / "streams.json").unlink()
+    with pytest.raises(RawLogError, match="not a raw_logger folder"):
+        _run(raw, tmp_path)
+
+
+def test_bad_options_are_refused():
+    for options, message in ((MatchOptions(k=0), "--k"), (MatchOptions(fps=-1.0), "--fps"),
+                             (MatchOptions(interpolate="cubic"), "--interpolate")):
+        with pytest.raises(MatchError, match=message):
+            options.check()
+
+
+def test_topic_fields_leave_out_missing_groups():
+    values = np.array([1.0, 2.0, np.nan, np.nan])
+    fields = detached_match.topic_fields(detached_match.KinMessageType.JOINT_STATE, (2, 2, 0), values)
+    assert fields == {"position": [1.0, 2.0]}
+    assert not math.isnan(sum(fields["position"]))

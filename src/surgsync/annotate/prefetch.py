@@ -10,6 +10,7 @@ import math
 import threading
 from typing import Callable, Dict, List, Optional, Sequence
 
+import cv2
 import numpy as np
 
 from surgsync.clip import RawClip
@@ -165,3 +166,29 @@ class SeriesLoader:
     def close(self) -> None:
         self._stop.set()
         self._thread.join(timeout=5.0)
+
+
+class FrameDecoder:
+    """Frame index -> one RGB image of the shown cameras side by side, each scaled to ``height_px``."""
+
+    def __init__(self, clip: RawClip, streams: Sequence[str], height_px: int):
+        if not streams:
+            raise ValueError("at least one camera stream must be shown")
+        self.clip = clip
+        self.streams = list(streams)
+        self.height_px = int(height_px)
+
+    def __call__(self, frame: int) -> np.ndarray:
+        parts = []
+        for stream in self.streams:
+            image = self.clip.read_image(stream, frame)
+            if image.ndim == 2:
+                image = cv2.cvtColor(image, cv2.COLOR_GRAY2BGR)
+            image = image[:, :, :3]
+            if image.shape[0] > self.height_px:
+                width = max(1, round(image.shape[1] * self.height_px / image.shape[0]))
+                image = cv2.resize(image, (width, self.height_px), interpolation=cv2.INTER_AREA)
+            parts.append(image)
+        height = max(p.shape[0] for p in parts)
+        parts = [np.pad(p, ((0, height - p.shape[0]), (0, 0), (0, 0))) for p in parts]
+        return np.ascontiguousarray(cv2.cvtColor(np.hstack(parts), cv2.COLOR_BGR2RGB))

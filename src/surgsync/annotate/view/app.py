@@ -1,0 +1,50 @@
+"""Entry point of annotate.py: options, vocabulary and clip checks, then the Qt event loop.
+
+Everything that can fail on bad input is checked before Qt starts, so that it ends in one line on
+stderr and exit status 2 (Qt itself aborts with a core dump when it finds no display).
+"""
+from __future__ import annotations
+
+import os
+import sys
+from typing import Optional, Sequence
+
+from surgsync.clip.errors import ClipError
+from surgsync.params import ParamError
+
+from ..settings import parse_settings
+from ..store import AnnotationStore
+from ..vocabulary import VocabularyError, load_vocabulary
+
+
+def display_problem(environ=os.environ) -> Optional[str]:
+    """Why Qt could not open a window here, or None."""
+    if environ.get("QT_QPA_PLATFORM") or environ.get("DISPLAY") or environ.get("WAYLAND_DISPLAY"):
+        return None
+    return "no display: run it in a desktop session, over ssh -X, or with QT_QPA_PLATFORM=offscreen"
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    try:
+        settings = parse_settings(argv)
+        vocabulary = load_vocabulary(settings.vocabulary)
+        store = AnnotationStore.load(settings.clip, vocabulary)
+        problem = display_problem()
+        if problem:
+            raise ClipError(problem)
+        from PyQt5 import QtWidgets
+
+        from .window import AnnotationWindow
+    except (ParamError, VocabularyError, ClipError) as err:
+        print(f"annotate.py: {err}", file=sys.stderr)
+        return 2
+    except ImportError as err:
+        print(f"annotate.py: PyQt5 is missing ({err}); install python3-pyqt5", file=sys.stderr)
+        return 2
+    for problem in store.problems:
+        print(f"annotate.py: {problem} (shown read-only until started empty)", file=sys.stderr)
+    app = QtWidgets.QApplication.instance() or QtWidgets.QApplication([sys.argv[0]])
+    window = AnnotationWindow(store, settings)
+    window.show()
+    return app.exec_()

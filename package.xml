@@ -32,6 +32,7 @@
   <exec_depend>python3-h5py</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-tqdm</exec_depend>
+  <exec_depend>python3-pyqt5</exec_depend>
 
   <test_depend>rostest</test_depend>
   <test_depend>gtest</test_depend>

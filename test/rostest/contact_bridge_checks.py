@@ -1,38 +1,12 @@
 #!/usr/bin/env python3
 """rostest checks of contact_bridge.py driven by dVRK-style digital-input events (contact_bridge.test)."""
-import threading
 import unittest
 
 import rospy
 import rostest
 from sensor_msgs.msg import Joy
 
-WAIT_S = 10.0
-
-
-class Recorder:
-    """Every message of one topic with its receive time."""
-
-    def __init__(self, topic):
-        self.messages = []
-        self.cond = threading.Condition()
-        self.sub = rospy.Subscriber(topic, Joy, self.on_msg, queue_size=1000)
-
-    def on_msg(self, msg):
-        with self.cond:
-            self.messages.append((msg, rospy.Time.now()))
-            self.cond.notify_all()
-
-    def wait_for(self, predicate, what):
-        deadline = rospy.Time.now() + rospy.Duration(WAIT_S)
-        with self.cond:
-            while not predicate(self.messages):
-                remaining = (deadline - rospy.Time.now()).to_sec()
-                if remaining <= 0 or rospy.is_shutdown():
-                    raise AssertionError(f"timed out waiting for {what}; got "
-                                         f"{[list(m.buttons) for m, _ in self.messages]}")
-                self.cond.wait(min(remaining, 0.1))
-            return list(self.messages)
+from checks_common import WAIT_S, Recorder
 
 
 def event(value):
@@ -60,7 +34,7 @@ def wait_connected(pub):
 
 class ContactBridgeEvents(unittest.TestCase):
     def test_active_high_press_release_and_stamps(self):
-        out = Recorder("/PSM1/contact")
+        out = Recorder("/PSM1/contact", Joy)
         first = out.wait_for(lambda m: m, "the initial latched state")
         self.assertEqual(first[0][0].buttons[0], 0)
         pub = rospy.Publisher("/IO/IO1/PSM1_contact", Joy, queue_size=10)
@@ -82,7 +56,7 @@ class ContactBridgeEvents(unittest.TestCase):
         out.wait_for(lambda m: m[-1][0].buttons[0] == 0, "no contact after a click")
 
     def test_burst_keeps_every_change_in_order(self):
-        out = Recorder("/PSM2/contact")
+        out = Recorder("/PSM2/contact", Joy)
         out.wait_for(lambda m: m, "the initial latched state")
         pub = rospy.Publisher("/IO/IO1/PSM2_contact", Joy, queue_size=100)
         wait_connected(pub)
@@ -98,7 +72,7 @@ class ContactBridgeEvents(unittest.TestCase):
         self.assertEqual(states(out.messages)[-1], 1)
 
     def test_active_low_polarity(self):
-        out = Recorder("/active_low/PSM1/contact")
+        out = Recorder("/active_low/PSM1/contact", Joy)
         first = out.wait_for(lambda m: m, "the initial latched state")
         self.assertEqual(first[0][0].buttons[0], 1)  # initial_contact: true
         pub = rospy.Publisher("/active_low/IO/PSM1_contact", Joy, queue_size=10)

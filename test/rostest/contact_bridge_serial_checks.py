@@ -2,43 +2,22 @@
 """rostest checks of contact_bridge.py's serial source (contact_bridge_serial.test): a pty plays the
 Arduino; the bridge runs as a subprocess so that its exit code can be checked too."""
 import os
-import pathlib
-import subprocess
-import sys
 import unittest
 
 import rospy
 import rostest
 from sensor_msgs.msg import Joy
 
-from contact_bridge_checks import Recorder, states
-
-# Run by path, not rosrun: rosrun's search also walks the workspaces inside the repository.
-BRIDGE = [sys.executable, str(pathlib.Path(__file__).resolve().parents[2] / "nodes/contact_bridge.py")]
-
-
-def run_bridge(name, *args):
-    return subprocess.Popen(BRIDGE + [f"__name:={name}", *args], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
-
-
-def finish(proc, timeout_s=30):
-    try:
-        out, err = proc.communicate(timeout=timeout_s)
-    except subprocess.TimeoutExpired:
-        proc.kill()
-        out, err = proc.communicate()
-        raise AssertionError(f"bridge did not exit within {timeout_s} s: {err}")
-    return proc.returncode, out + err
-
+from checks_common import Recorder, finish, start_node, stop
+from contact_bridge_checks import states
 
 class ContactBridgeSerial(unittest.TestCase):
     def test_threshold_applied_in_the_node(self):
         master_fd, slave_fd = os.openpty()
         port = os.ttyname(slave_fd)
-        contact = Recorder("/PSM1/contact")
-        raw = Recorder("/PSM1/contact_raw")
-        proc = run_bridge("serial_bridge", "_source:=serial", f"_serial_port:={port}",
+        contact = Recorder("/PSM1/contact", Joy)
+        raw = Recorder("/PSM1/contact_raw", Joy)
+        proc = start_node("contact_bridge.py", "serial_bridge", "_source:=serial", f"_serial_port:={port}",
                           "_psms:=[PSM1, PSM2]", "_threshold:=200", "_hysteresis:=30")
         try:
             contact.wait_for(lambda m: m, "the initial latched state")
@@ -64,24 +43,21 @@ class ContactBridgeSerial(unittest.TestCase):
             self.assertEqual(on.header.stamp, raws[1][0].header.stamp)  # the 210 line's arrival
             self.assertIsNone(proc.poll(), "bridge exited on a bad line")
         except AssertionError as err:
-            proc.terminate()
-            raise AssertionError(f"{err}\nbridge output:\n{finish(proc)[1]}") from err
+            raise AssertionError(f"{err}\nbridge output:\n{stop(proc)[1]}") from err
         finally:
-            if proc.poll() is None:
-                proc.terminate()
-                finish(proc)
+            stop(proc)
             os.close(master_fd)
             os.close(slave_fd)
 
     def test_missing_port_exits_non_zero_with_one_clear_line(self):
-        code, output = finish(run_bridge("bad_port_bridge", "_source:=serial",
+        code, output = finish(start_node("contact_bridge.py", "bad_port_bridge", "_source:=serial",
                                          "_serial_port:=/dev/surgsync_no_such_port"))
         self.assertEqual(code, 1, output)
         self.assertIn("cannot open serial port /dev/surgsync_no_such_port", output)
         self.assertNotIn("Traceback", output)
 
     def test_bad_parameter_exits_non_zero(self):
-        code, output = finish(run_bridge("bad_param_bridge", "_source:=usb"))
+        code, output = finish(start_node("contact_bridge.py", "bad_param_bridge", "_source:=usb"))
         self.assertEqual(code, 1, output)
         self.assertIn("~source must be 'dvrk' or 'serial'", output)
         self.assertNotIn("Traceback", output)

@@ -1,0 +1,6 @@
+"""Camera capture for surgsync's gscam-compatible node (nodes/camera_node.py), without ROS.
+
+``params``: gscam's parameters validated and turned into a GStreamer pipeline description;
+``frames``: GStreamer buffers to image rows and stamps; ``camera_info``: camera_info URLs to
+calibration; ``capture``: the running pipeline (python3-gst-1.0).
+"""

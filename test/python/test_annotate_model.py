@@ -8,10 +8,13 @@ from conftest import REPO_ROOT, SHARED_DIR
 from surgsync.annotate.document import AnnotationDocument, LabelError
 from surgsync.annotate.labels import (CONTACT_TRACKS, GESTURE_TRACKS, PHASE_TRACK, STEP_TRACK, runs)
 from surgsync.annotate.playback import Playback, frame_period_ns
+from surgsync.annotate.settings import DEFAULTS_PATH
+from surgsync.annotate.shortcuts import markdown_table
 from surgsync.annotate.store import AnnotationStore
 from surgsync.annotate.vocabulary import (DEFAULT_VOCABULARY_PATH, VocabularyError, load_vocabulary,
                                           parse_vocabulary)
 from surgsync.clip import RawClip, validate_clip
+from surgsync.params import load_defaults
 
 VOCABULARY = load_vocabulary()
 RELEASED = SHARED_DIR / "data" / "workflow_description.json"
@@ -173,3 +176,12 @@ def test_playback_speed_and_clamping(tmp_path):
     assert playback.step(-3) == 0 and playback.step(99) == 4 and playback.at_end()
     with pytest.raises(ValueError):
         playback.set_speed(4.0)
+
+
+def test_readme_section_lists_every_shortcut_and_option():
+    readme = (REPO_ROOT / "README.md").read_text()
+    section = readme[readme.index("<!-- section:annotate -->"):readme.index("<!-- /section:annotate -->")]
+    assert markdown_table() in section
+    for name, default in load_defaults(DEFAULTS_PATH).items():
+        assert f"| `--{name.replace('_', '-')}` | `{json.dumps(default)}` |" in section, name
+    assert "docs/images/annotate.png" in section

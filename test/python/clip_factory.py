@@ -123,3 +123,63 @@ def make_clip(data_root, frames: int = 3, dataset: str = "online_test", disparit
             writer.write_hand_eye(hand_eye_files_dict(arm, CAMERA_T_BASE))
         writer.finalize(meta_data_record(user_id="1", case_type="Digital Simulation"))
     return writer.path
+
+
+# --- simulator clips ---------------------------------------------------------------------------
+SIM_LATENCY_NS = 20_000_000  # header stamp of an image = its true capture time + this (camera_sim's default)
+SIM_KINEMATICS_PERIOD_NS = 1_000_000  # dvrk_sim publishes at 1 kHz
+
+
+def _sim_topics(arm: str, state) -> dict:
+    """The topics dvrk_sim publishes for one sample (no base frame: measured_cp = local/measured_cp)."""
+    joints = {"position": state.position, "velocity": state.velocity, "effort": state.effort}
+    cp = {"position": state.position_m, "orientation": state.orientation_xyzw}
+    topics = {"measured_js": joints, "setpoint_js": joints, "measured_cp": cp, "setpoint_cp": cp,
+              "local_measured_cp": cp, "measured_cv": {"linear": state.linear_mps, "angular": state.angular_radps}}
+    if arm in schema.PSM_ARMS:
+        jaw = {"position": [state.jaw_position_rad]}
+        topics.update(jaw_measured_js=jaw, jaw_setpoint_js=jaw)
+    return topics
+
+
+def make_sim_clip(data_root, frames: int = 6, frame_step_ns: int = 700_000_000,
+                  start_ns: int = 1_000_000_000_000, dataset: str = "online_sim"):
+    """A clip as the online recorder would write from the simulator, built through its Python API.
+
+    Images are black with the simulator's time code of their true capture time t_c; their header
+    stamps are t_c + SIM_LATENCY_NS; kinematics are the simulator's (bit-exact) samples at the
+    1 kHz tick nearest the left stamp, stamped with their sample time. Calibration and hand-eye
+    files are the ones the simulator ships (PSM2 only in its dVRK form).
+    """
+    import shutil
+
+    from surgsync.sim import arm_state, calibration as sim_calibration
+    from surgsync.sim.ground_truth import encode_time_code
+
+    left_doc = sim_calibration.load_camera_calibration(sim_calibration.camera_yaml_path("left"))
+    size = (left_doc.height_px, left_doc.width_px, 3)
+    with ClipWriter.create(data_root, dataset) as writer:
+        for i in range(frames):
+            capture_ns = start_ns + i * frame_step_ns
+            left_ns = capture_ns + SIM_LATENCY_NS
+            sample_ns = int(round(left_ns / SIM_KINEMATICS_PERIOD_NS)) * SIM_KINEMATICS_PERIOD_NS
+            images = {}
+            for camera in ("left", "right"):
+                image = np.zeros(size, np.uint8)
+                encode_time_code(capture_ns, image)  # the stereo pair is genlocked: one capture time
+                images[camera] = image
+            kinematics, stamps = {}, {}
+            for arm in schema.REQUIRED_ARMS:
+                topics = _sim_topics(arm, arm_state(arm, sample_ns))
+                kinematics[arm] = kinematic_record(arm, topics, 1000.0 if arm in schema.PSM_ARMS else None)
+                stamps[arm] = {topic: sample_ns for topic in topics}
+            writer.write_frame(i, kinematics=kinematics,
+                               time_syn=time_syn_record({"left": left_ns, "right": left_ns}, stamps),
+                               contact={}, images=images)
+        folder = writer.path / "camera_calibration"
+        for name in ("left.yaml", "right.yaml", "stereo_calib_params.json"):
+            shutil.copyfile(sim_calibration.CONFIG_DIR / "calibration" / name, folder / name)
+        writer.copy_hand_eye([sim_calibration.hand_eye_path("PSM1"),
+                              sim_calibration.hand_eye_path("PSM2", variant="dVRK")])
+        writer.finalize()
+    return writer.path

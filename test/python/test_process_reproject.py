@@ -128,3 +128,23 @@ def test_rectified_image_space_uses_the_rectified_model(tmp_path, capsys):
     # half-size rectified image: pixel centres scale as (x + 0.5) / 2 - 0.5
     assert (left["u_px"], left["v_px"]) == pytest.approx(((u + 0.5) / 2 - 0.5, (v + 0.5) / 2 - 0.5), abs=0.3)
     assert cv2.imread(str(clip / "preprocess/reproject/left/PSM1/attention/0.png")).shape[:2] == (60, 80)
+
+
+def test_hand_eye_of_either_file_form_gives_the_same_transform(tmp_path):
+    import json
+
+    from surgsync.clip import hand_eye_files_dict
+    from surgsync.process.reproject import DVRK_FLIP, hand_eye_transform
+    documents = hand_eye_files_dict("PSM1", factory.CAMERA_T_BASE)
+    paths = {}
+    for name, document in documents.items():
+        paths[name] = tmp_path / name
+        paths[name].write_text(json.dumps(document))
+    # the base-frame layout of a dVRK file (as dvrk-interfaces.md describes it and the simulator writes)
+    flipped = (DVRK_FLIP @ factory.CAMERA_T_BASE).tolist()
+    both = tmp_path / "both" / "PSM1-registration-dVRK.json"
+    both.parent.mkdir()
+    both.write_text(json.dumps({"name": "PSM1", "measured_cp": flipped,
+                                "base-frame": {"reference-frame": "left", "transform": flipped}}))
+    for path in list(paths.values()) + [both]:
+        np.testing.assert_allclose(hand_eye_transform(path), factory.CAMERA_T_BASE, atol=1e-12)

@@ -1,1 +1,43 @@
-# online_recorder targets and tests (see docs/architecture.md)
+# online_recorder: nearest-sample matching at record time into an online raw clip.
+# Needs recorder_common (the shared subscription/config layer).
+find_path(LIBDEFLATE_INCLUDE_DIR libdeflate.h REQUIRED)
+find_library(LIBDEFLATE_LIBRARY deflate REQUIRED)
+
+add_library(surgsync_online
+  src/online/clip_frame.cpp
+  src/online/clip_writer.cpp
+  src/online/latency_stats.cpp
+  src/online/online_config.cpp
+  src/online/online_recorder.cpp
+  src/online/png_encoder.cpp
+  src/online/recording_report.cpp)
+target_include_directories(surgsync_online PUBLIC ${LIBDEFLATE_INCLUDE_DIR})
+target_compile_definitions(surgsync_online PRIVATE SURGSYNC_VERSION="${surgsync_VERSION}")
+target_link_libraries(surgsync_online PUBLIC surgsync_recorder_common ${LIBDEFLATE_LIBRARY})
+
+add_executable(online_recorder nodes/online_recorder.cpp)
+target_link_libraries(online_recorder surgsync_online)
+
+install(TARGETS surgsync_online online_recorder
+  ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+
+# PNG encoder timing at 1080p (prints numbers; not a test): rosrun surgsync png_encode_bench
+add_executable(png_encode_bench bench/png_encode_bench.cpp)
+target_link_libraries(png_encode_bench surgsync_online)
+
+if(CATKIN_ENABLE_TESTING)
+  # Matching policy, queue, PNG encoder, clip writer and report: no master needed.
+  catkin_add_gtest(test_online_recorder
+    test/gtest/test_online_sync_policy.cpp
+    test/gtest/test_online_packet_queue.cpp
+    test/gtest/test_online_clip.cpp)
+  if(TARGET test_online_recorder)
+    target_link_libraries(test_online_recorder surgsync_online GTest::gtest_main)
+  endif()
+  # Real nodes: the recorder against the simulator (dvrk_sim, camera_sim); asserts on the clip.
+  #ROSTEST find_package(rostest REQUIRED)
+  #ROSTEST add_rostest(test/rostest/online_record_sim.test)
+  #ROSTEST add_rostest(test/rostest/online_stop_under_load.test)
+endif()

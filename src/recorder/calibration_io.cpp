@@ -84,11 +84,12 @@ nlohmann::json stereoCalibParams(const CameraCalibration& left, const CameraCali
   const cv::Matx33d fundamental = k_right.inv().t() * essential * k_left.inv();
   nlohmann::json out;
   out["cameraMatrixL"] = rowsOf(k_left);
-  out["distCoeffsL"] = {left.D};
+  out["distCoeffsL"] = nlohmann::json::array({nlohmann::json(left.D)});
   out["cameraMatrixR"] = rowsOf(k_right);
-  out["distCoeffsR"] = {right.D};
+  out["distCoeffsR"] = nlohmann::json::array({nlohmann::json(right.D)});
   out["R"] = rowsOf(rotation);
-  out["T"] = {{t[0]}, {t[1]}, {t[2]}};
+  out["T"] = nlohmann::json::array(
+      {nlohmann::json::array({t[0]}), nlohmann::json::array({t[1]}), nlohmann::json::array({t[2]})});
   out["E"] = rowsOf(essential);
   out["F"] = rowsOf(fundamental);
   out["baseline_m"] = std::sqrt(t.dot(t));

@@ -12,14 +12,21 @@ namespace surgsync {
 namespace recorder {
 
 bool writeFileAtomic(const std::string& path, const std::string& content, std::string* error) {
-  const std::string tmp = path + ".tmp";
+  return writeFileAtomic(path, content.data(), content.size(), error);
+}
+
+bool writeFileAtomic(const std::string& path, const void* data, size_t size, std::string* error) {
+  // Hidden ".<name>.tmp" beside the target: readers and the clip validator skip (and flag) it.
+  const fs::path target(path);
+  const std::string tmp =
+      (target.parent_path() / ("." + target.filename().string() + ".tmp")).string();
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
     if (!out) {
       *error = "cannot open " + tmp + ": " + std::strerror(errno);
       return false;
     }
-    out.write(content.data(), static_cast<std::streamsize>(content.size()));
+    out.write(static_cast<const char*>(data), static_cast<std::streamsize>(size));
     if (!out) {
       *error = "cannot write " + tmp + ": " + std::strerror(errno);
       return false;

@@ -1,14 +1,18 @@
 // Crash-safe file output shared by the recorders.
 #pragma once
 
+#include <cstddef>
 #include <string>
 
 namespace surgsync {
 namespace recorder {
 
-// Writes `content` to `path` through `<path>.tmp` + rename, so that `path` is either absent or
+// Writes `content` to `path` through `.<name>.tmp` beside it + rename, so that `path` is either absent or
 // complete. Returns false with a reason on failure.
+// No fsync (it would dominate the cost per frame): the rename makes a crash leave either
+// nothing or the whole file, not a partial one.
 bool writeFileAtomic(const std::string& path, const std::string& content, std::string* error);
+bool writeFileAtomic(const std::string& path, const void* data, size_t size, std::string* error);
 
 // The first decimal name under `parent` that does not exist yet (0, 1, 2, ...), created as a
 // directory; an existing clip is never reused. Returns an empty string with a reason on failure.

@@ -1,0 +1,280 @@
+// The online matching policy: a plain object with no ROS (message_filters style, N streams chosen at
+// run time). Stream 0 is the reference (the left image): every reference sample asks, for every
+// other stream, for the sample closest to it in header stamp.
+//
+//   nearest streams: look before and after the reference; the decision waits until a sample after
+//                    the reference has arrived, or until `now` has passed reference + tolerance +
+//                    arrival_wait (nothing closer can still come), whichever is first.
+//   held streams:    (contact) the latest sample stamped at or before the reference, if it is no
+//                    older than the stream's tolerance (its maximum age).
+//
+// A reference is admitted when every required stream has a sample within its tolerance; optional
+// streams that have none are absent from the packet. Rejections are counted per stream and cause.
+// Zero stamps (invalid dVRK data) are never buffered. References are decided in stamp order, so the
+// admitted packets come out in increasing reference stamp.
+#pragma once
+
+#include <algorithm>
+#include <cstdint>
+#include <deque>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace surgsync {
+namespace online {
+
+enum class StreamMode { kNearest, kHeld };
+
+// Why a stream had no usable sample for a reference.
+enum class MissCause { kMissing, kTooEarly, kTooLate };
+constexpr int kMissCauseCount = 3;
+inline const char* missCauseName(MissCause cause) {
+  switch (cause) {
+    case MissCause::kMissing: return "missing";
+    case MissCause::kTooEarly: return "too_early";
+    case MissCause::kTooLate: return "too_late";
+  }
+  return "?";
+}
+
+struct SyncStreamOptions {
+  std::string name;
+  bool required = true;
+  StreamMode mode = StreamMode::kNearest;
+  int64_t tolerance_ns = 10000000;  // nearest: max |stamp - reference|; held: max age
+};
+
+struct SyncStreamStats {
+  uint64_t added = 0;
+  uint64_t zero_stamps = 0;                       // rejected on arrival
+  uint64_t evicted = 0;                           // pushed out by the time-span bound (on the
+                                                  // reference stream: undecided references)
+  uint64_t misses[kMissCauseCount] = {0, 0, 0};   // required: the reference was dropped
+                                                  // optional: the stream was absent
+  uint64_t misses_total() const { return misses[0] + misses[1] + misses[2]; }
+};
+
+struct SyncStats {
+  uint64_t references = 0;              // non-zero reference samples received
+  uint64_t admitted = 0;
+  uint64_t dropped = 0;                 // references some required stream failed (counted once)
+  uint64_t out_of_order_references = 0; // older than an already decided reference: discarded
+  uint64_t after_cutoff = 0;            // references after the stop cut-off: discarded
+  std::vector<SyncStreamStats> streams;
+};
+
+template <typename Payload>
+class NearestSyncPolicy {
+ public:
+  struct Entry {
+    int64_t stamp_ns = 0;
+    Payload payload{};
+  };
+  // samples[s] is stream s's chosen entry (samples[0] the reference); empty for an absent
+  // optional stream.
+  struct Match {
+    int64_t reference_ns = 0;
+    std::vector<std::optional<Entry>> samples;
+  };
+
+  // buffer_span_ns bounds each buffer by time (a 1 kHz stream needs about a second);
+  // arrival_wait_ns is how long past reference + tolerance a sample may still be in transit.
+  NearestSyncPolicy(std::vector<SyncStreamOptions> streams, int64_t buffer_span_ns,
+                    int64_t arrival_wait_ns)
+      : options_(std::move(streams)),
+        buffers_(options_.size()),
+        buffer_span_ns_(buffer_span_ns),
+        arrival_wait_ns_(arrival_wait_ns) {
+    if (options_.size() < 1) throw std::invalid_argument("the policy needs a reference stream");
+    if (buffer_span_ns <= 0) throw std::invalid_argument("buffer span must be > 0");
+    if (arrival_wait_ns < 0) throw std::invalid_argument("arrival wait must be >= 0");
+    for (const auto& o : options_) {
+      if (o.tolerance_ns <= 0) {
+        throw std::invalid_argument("tolerance of stream " + o.name + " must be > 0");
+      }
+    }
+    stats_.streams.resize(options_.size());
+  }
+
+  size_t streamCount() const { return options_.size(); }
+  const SyncStreamOptions& options(size_t stream) const { return options_.at(stream); }
+  const SyncStats& stats() const { return stats_; }
+  size_t buffered(size_t stream) const { return buffers_.at(stream).size(); }
+  size_t pendingReferences() const { return buffers_[0].size(); }
+
+  // Adds one sample (any arrival order). Returns false when it is rejected: zero stamp, or a
+  // reference not newer than the last decided one.
+  bool add(size_t stream, int64_t stamp_ns, Payload payload) {
+    SyncStreamStats& st = stats_.streams.at(stream);
+    if (stamp_ns == 0) {
+      ++st.zero_stamps;
+      return false;
+    }
+    if (stream == 0) {
+      if (decided_any_ && stamp_ns <= last_reference_ns_) {
+        ++stats_.out_of_order_references;
+        return false;
+      }
+      ++stats_.references;
+    }
+    ++st.added;
+    std::deque<Entry>& buffer = buffers_[stream];
+    Entry entry{stamp_ns, std::move(payload)};
+    if (buffer.empty() || buffer.back().stamp_ns <= stamp_ns) {
+      buffer.push_back(std::move(entry));
+    } else {  // out of order: keep the buffer sorted
+      auto at = std::upper_bound(buffer.begin(), buffer.end(), stamp_ns,
+                                 [](int64_t t, const Entry& e) { return t < e.stamp_ns; });
+      buffer.insert(at, std::move(entry));
+    }
+    enforceSpan(stream);
+    return true;
+  }
+
+  // Decides every pending reference that can be decided at time `now_ns` (same clock as the
+  // stamps) and returns the admitted ones, oldest first.
+  std::vector<Match> process(int64_t now_ns) { return decide(now_ns, /*force=*/false, 0); }
+
+  // At stop: decides every reference stamped at or before `cutoff_ns` with what has arrived and
+  // discards the later ones.
+  std::vector<Match> flush(int64_t cutoff_ns) {
+    std::vector<Match> out = decide(0, /*force=*/true, cutoff_ns);
+    stats_.after_cutoff += buffers_[0].size();
+    buffers_[0].clear();
+    return out;
+  }
+
+ private:
+  enum class Outcome { kWait, kFound, kMiss };
+  struct Choice {
+    Outcome outcome = Outcome::kWait;
+    MissCause cause = MissCause::kMissing;
+    size_t index = 0;
+  };
+
+  Choice choose(size_t stream, int64_t ref_ns, int64_t now_ns, bool force) const {
+    const SyncStreamOptions& o = options_[stream];
+    const std::deque<Entry>& buffer = buffers_[stream];
+    Choice c;
+    // First entry stamped after the reference.
+    const auto after = std::upper_bound(buffer.begin(), buffer.end(), ref_ns,
+                                        [](int64_t t, const Entry& e) { return t < e.stamp_ns; });
+    const bool have_after = after != buffer.end();
+    const bool have_before = after != buffer.begin();
+    const int64_t extra_ns = o.mode == StreamMode::kHeld ? 0 : o.tolerance_ns;
+    const bool deadline_passed = now_ns >= ref_ns + extra_ns + arrival_wait_ns_;
+    if (!have_after && !force && !deadline_passed) return c;  // kWait
+    if (o.mode == StreamMode::kHeld) {
+      if (!have_before) {
+        c.outcome = Outcome::kMiss;
+        c.cause = have_after ? MissCause::kTooLate : MissCause::kMissing;
+        return c;
+      }
+      const auto before = after - 1;
+      if (ref_ns - before->stamp_ns > o.tolerance_ns) {
+        c.outcome = Outcome::kMiss;
+        c.cause = MissCause::kTooEarly;
+        return c;
+      }
+      c.outcome = Outcome::kFound;
+      c.index = static_cast<size_t>(before - buffer.begin());
+      return c;
+    }
+    if (buffer.empty()) {
+      c.outcome = Outcome::kMiss;
+      c.cause = MissCause::kMissing;
+      return c;
+    }
+    // Closest of the last before and the first after; a tie goes to the earlier sample.
+    auto best = after;
+    if (!have_after || (have_before && ref_ns - (after - 1)->stamp_ns <= after->stamp_ns - ref_ns)) {
+      best = after - 1;
+    }
+    const int64_t delta_ns = best->stamp_ns - ref_ns;
+    if (delta_ns < -o.tolerance_ns) {
+      c.outcome = Outcome::kMiss;
+      c.cause = MissCause::kTooEarly;
+    } else if (delta_ns > o.tolerance_ns) {
+      c.outcome = Outcome::kMiss;
+      c.cause = MissCause::kTooLate;
+    } else {
+      c.outcome = Outcome::kFound;
+      c.index = static_cast<size_t>(best - buffer.begin());
+    }
+    return c;
+  }
+
+  std::vector<Match> decide(int64_t now_ns, bool force, int64_t cutoff_ns) {
+    std::vector<Match> out;
+    std::vector<Choice> choices(options_.size());
+    while (!buffers_[0].empty()) {
+      const int64_t ref_ns = buffers_[0].front().stamp_ns;
+      if (force && ref_ns > cutoff_ns) break;
+      bool wait = false;
+      for (size_t s = 1; s < options_.size() && !wait; ++s) {
+        choices[s] = choose(s, ref_ns, now_ns, force);
+        wait = choices[s].outcome == Outcome::kWait;
+      }
+      if (wait) break;
+      bool admitted = true;
+      for (size_t s = 1; s < options_.size(); ++s) {
+        if (choices[s].outcome != Outcome::kMiss) continue;
+        ++stats_.streams[s].misses[static_cast<int>(choices[s].cause)];
+        if (options_[s].required) admitted = false;
+      }
+      if (admitted) {
+        Match match;
+        match.reference_ns = ref_ns;
+        match.samples.resize(options_.size());
+        match.samples[0] = std::move(buffers_[0].front());
+        for (size_t s = 1; s < options_.size(); ++s) {
+          if (choices[s].outcome == Outcome::kFound) match.samples[s] = buffers_[s][choices[s].index];
+        }
+        out.push_back(std::move(match));
+        ++stats_.admitted;
+      } else {
+        ++stats_.dropped;
+      }
+      buffers_[0].pop_front();
+      decided_any_ = true;
+      last_reference_ns_ = ref_ns;
+      trimDecided(ref_ns);
+    }
+    return out;
+  }
+
+  // After deciding `ref_ns`: samples older than ref - tolerance can serve no later reference.
+  // The newest of them is kept (a held stream's state, and the "too early" diagnosis).
+  void trimDecided(int64_t ref_ns) {
+    for (size_t s = 1; s < options_.size(); ++s) {
+      std::deque<Entry>& buffer = buffers_[s];
+      const int64_t bound = ref_ns - options_[s].tolerance_ns;
+      while (buffer.size() > 1 && buffer[1].stamp_ns < bound) buffer.pop_front();
+    }
+  }
+
+  // The time-span bound: applies even when no reference arrives (camera stalled); on the
+  // reference stream it only bites when decisions stall for longer than the span.
+  void enforceSpan(size_t stream) {
+    std::deque<Entry>& buffer = buffers_[stream];
+    const int64_t newest = buffer.back().stamp_ns;
+    while (buffer.size() > 1 && newest - buffer.front().stamp_ns > buffer_span_ns_) {
+      buffer.pop_front();
+      ++stats_.streams[stream].evicted;
+    }
+  }
+
+  std::vector<SyncStreamOptions> options_;
+  std::vector<std::deque<Entry>> buffers_;
+  int64_t buffer_span_ns_;
+  int64_t arrival_wait_ns_;
+  bool decided_any_ = false;
+  int64_t last_reference_ns_ = 0;
+  SyncStats stats_;
+};
+
+}  // namespace online
+}  // namespace surgsync

@@ -1,0 +1,38 @@
+// Parameters of the online recorder: the shared recorder configuration plus matching, queue and
+// writer settings. Defaults as in config/online_recorder.yaml.
+#pragma once
+
+#include <string>
+
+#include <ros/node_handle.h>
+
+#include "surgsync/recorder/recorder_config.h"
+
+namespace surgsync {
+namespace online {
+
+struct OnlineRecorderConfig {
+  recorder::RecorderConfig common;
+  double tolerance_ms = 10.0;          // required streams: max |stamp - left image stamp|
+  double side_tolerance_ms = 20.0;     // side camera (a 30 Hz camera is never nearer than 16.7 ms)
+  double contact_max_age_ms = 500.0;   // held contact state: oldest usable (heartbeat 10 Hz)
+  double arrival_wait_ms = 20.0;       // how long past stamp + tolerance a sample may be in transit
+  double buffer_span_s = 1.0;          // per-stream buffer bound, in stamp time
+  int queue_size = 16;                 // packets waiting for the writers (1080p stereo: ~12 MB each)
+  int writer_threads = 4;
+  int png_compression = 1;             // 0 (stored) .. 9
+  std::string png_encoder = "libdeflate";  // libdeflate | opencv
+  std::string dataset = "online";      // clip folder under data_root; must start with "online"
+  bool hdf5 = false;                   // one HDF5 file per clip besides the raw clip
+  double status_period_s = 1.0;        // live status line on the console
+};
+
+// Empty when valid, else one line naming the parameter and the fix (after the shared checks).
+std::string validateOnlineConfig(const OnlineRecorderConfig& config);
+
+// Reads every parameter (shared ones through readRecorderConfig) from `private_nh`.
+bool readOnlineConfig(const ros::NodeHandle& private_nh, OnlineRecorderConfig* config,
+                      std::string* error);
+
+}  // namespace online
+}  // namespace surgsync

@@ -1,0 +1,99 @@
+// The online-matching recorder (the SurgSync paper's Algorithm 1): subscribes to every configured
+// stream, matches each left image with the nearest sample of every other stream
+// (NearestSyncPolicy), queues admitted packets (PacketQueue, never blocking a callback) and writes
+// them with a pool of writer threads into an online raw clip (ClipWriter). On stop it finishes
+// matching up to the cut-off stamp, drains the queue, finalizes the clip and writes
+// recording_report.json at the clip root.
+//
+// Threads: ROS spinner threads (callbacks: convert + add to the policy), one sync thread
+// (decides references every 2 ms), `writer_threads` writers, and the caller of run() (status and
+// stop sequence).
+#pragma once
+
+#include <atomic>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <ros/ros.h>
+
+#include "surgsync/online/clip_writer.h"
+#include "surgsync/online/nearest_sync_policy.h"
+#include "surgsync/online/online_config.h"
+#include "surgsync/online/packet.h"
+#include "surgsync/online/packet_queue.h"
+#include "surgsync/online/recording_report.h"
+#include "surgsync/recorder/stop_control.h"
+#include "surgsync/recorder/subscriber_set.h"
+
+namespace surgsync {
+namespace online {
+
+class OnlineRecorder {
+ public:
+  OnlineRecorder(ros::NodeHandle nh, ros::NodeHandle private_nh);
+  ~OnlineRecorder();
+
+  // Reads and validates every parameter; a bad one is one ROS_FATAL line and false. Creates
+  // nothing.
+  bool configure();
+  // Creates the clip, subscribes, records until a stop is requested, finalizes. Needs a running
+  // spinner (ros::AsyncSpinner). Returns the process exit code.
+  int run();
+
+ private:
+  using Policy = NearestSyncPolicy<recorder::Sample>;
+
+  bool start();
+  void onSample(const recorder::StreamSpec& spec, recorder::Sample&& sample);
+  void onCameraInfo(const recorder::StreamSpec& spec, const recorder::CameraCalibration& info);
+  void syncLoop();
+  void emit(std::vector<Policy::Match>&& matches);
+  void writerLoop();
+  void printStatus(double elapsed_s);
+  void stopAndFinalize(const std::string& reason);
+  bool writeCalibration(std::string* error);
+  nlohmann::json buildReport(const std::string& stop_reason, int64_t cutoff_ns,
+                             const std::vector<FrameStamps>& frames) const;
+
+  ros::NodeHandle nh_;
+  ros::NodeHandle private_nh_;
+  OnlineRecorderConfig config_;
+  std::vector<recorder::StreamSpec> streams_;
+  std::unique_ptr<recorder::StopControl> stop_;
+  std::unique_ptr<recorder::SubscriberSet> subscribers_;
+  std::unique_ptr<ClipWriter> clip_;
+  std::unique_ptr<PacketQueue<Packet>> queue_;
+
+  mutable std::mutex policy_mutex_;
+  std::unique_ptr<Policy> policy_;
+  std::map<std::string, size_t> measured_js_stream_;  // arm -> stream index of its measured_js
+  std::map<std::string, double> measured_frequency_hz_;  // sync thread only
+
+  std::atomic<bool> sync_running_{false};
+  std::thread sync_thread_;
+  std::vector<std::thread> writers_;
+  uint64_t next_seq_ = 0;  // sync thread only (and the stop sequence after it has joined)
+
+  mutable std::mutex results_mutex_;
+  std::map<uint64_t, FrameStamps> written_;  // seq -> stamps of each complete frame
+  uint64_t write_failures_ = 0;
+  uint64_t bytes_written_ = 0;
+  uint64_t non_finite_values_ = 0;
+  double worst_latency_ms_ = 0.0;  // since the last status line
+  std::string worst_latency_stream_;
+  uint64_t written_at_last_status_ = 0;
+
+  mutable std::mutex calibration_mutex_;
+  std::map<int, recorder::CameraCalibration> camera_info_;  // stream index -> latest
+  std::map<int, cv::Size> image_size_;                      // stream index -> first frame size
+
+  int64_t started_ns_ = 0;
+  std::chrono::steady_clock::time_point started_wall_;
+};
+
+}  // namespace online
+}  // namespace surgsync

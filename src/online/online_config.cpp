@@ -1,0 +1,69 @@
+#include "surgsync/online/online_config.h"
+
+#include "surgsync/online/png_encoder.h"
+
+namespace surgsync {
+namespace online {
+
+namespace {
+
+// The toolbox stores stamp deltas as int32 ns: every stamp of a frame must be within 2.1 s.
+constexpr double kStampWindowMs = 2100.0;
+
+}  // namespace
+
+std::string validateOnlineConfig(const OnlineRecorderConfig& c) {
+  const std::string shared = recorder::validateRecorderConfig(c.common);
+  if (!shared.empty()) return shared;
+  if (!(c.tolerance_ms > 0.0) || c.tolerance_ms > kStampWindowMs) {
+    return "~tolerance_ms must be > 0 and <= 2100 (got " + std::to_string(c.tolerance_ms) + ")";
+  }
+  if (!(c.side_tolerance_ms > 0.0) || c.side_tolerance_ms > kStampWindowMs) {
+    return "~side_tolerance_ms must be > 0 and <= 2100";
+  }
+  if (!(c.contact_max_age_ms > 0.0) || c.contact_max_age_ms > kStampWindowMs) {
+    return "~contact_max_age_ms must be > 0 and <= 2100";
+  }
+  if (c.arrival_wait_ms < 0.0) return "~arrival_wait_ms must be >= 0";
+  if (!(c.buffer_span_s > 0.0)) return "~buffer_span must be > 0 s";
+  if (c.queue_size < 1) return "~queue_size must be >= 1";
+  if (c.writer_threads < 1 || c.writer_threads > 64) return "~writer_threads must be in 1..64";
+  if (c.png_compression < 0 || c.png_compression > 9) {
+    return "~png_compression must be in 0..9 (0: stored, fastest; 1: default)";
+  }
+  PngBackend backend;
+  if (!parsePngBackend(c.png_encoder, &backend)) {
+    return "~png_encoder '" + c.png_encoder + "' is not one of libdeflate | opencv";
+  }
+  if (c.dataset.rfind("online", 0) != 0 || c.dataset.find('/') != std::string::npos) {
+    return "~dataset '" + c.dataset + "' must be a folder name starting with 'online'";
+  }
+  if (c.hdf5) return "~hdf5 output is not implemented in this version; set hdf5:=false";
+  if (!(c.status_period_s > 0.0)) return "~status_period must be > 0 s";
+  return "";
+}
+
+bool readOnlineConfig(const ros::NodeHandle& nh, OnlineRecorderConfig* config,
+                      std::string* error) {
+  OnlineRecorderConfig c;
+  if (!recorder::readRecorderConfig(nh, &c.common, error)) return false;
+  nh.param<double>("tolerance_ms", c.tolerance_ms, c.tolerance_ms);
+  nh.param<double>("side_tolerance_ms", c.side_tolerance_ms, c.side_tolerance_ms);
+  nh.param<double>("contact_max_age_ms", c.contact_max_age_ms, c.contact_max_age_ms);
+  nh.param<double>("arrival_wait_ms", c.arrival_wait_ms, c.arrival_wait_ms);
+  nh.param<double>("buffer_span", c.buffer_span_s, c.buffer_span_s);
+  nh.param<int>("queue_size", c.queue_size, c.queue_size);
+  nh.param<int>("writer_threads", c.writer_threads, c.writer_threads);
+  nh.param<int>("png_compression", c.png_compression, c.png_compression);
+  nh.param<std::string>("png_encoder", c.png_encoder, c.png_encoder);
+  nh.param<std::string>("dataset", c.dataset, c.dataset);
+  nh.param<bool>("hdf5", c.hdf5, c.hdf5);
+  nh.param<double>("status_period", c.status_period_s, c.status_period_s);
+  *error = validateOnlineConfig(c);
+  if (!error->empty()) return false;
+  *config = c;
+  return true;
+}
+
+}  // namespace online
+}  // namespace surgsync

@@ -1,0 +1,512 @@
+#include "surgsync/online/online_recorder.h"
+
+#include <libdeflate.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+
+#include <opencv2/core/version.hpp>
+#include <ros/common.h>
+
+#include "surgsync/online/latency_stats.h"
+#include "surgsync/recorder/calibration_io.h"
+#include "surgsync/recorder/conversions.h"
+#include "surgsync/recorder/file_io.h"
+#include "surgsync/recorder/time_units.h"
+
+#ifndef SURGSYNC_VERSION
+#define SURGSYNC_VERSION "unknown"
+#endif
+
+namespace fs = std::filesystem;
+
+namespace surgsync {
+namespace online {
+
+using recorder::SampleKind;
+using recorder::StreamSpec;
+
+namespace {
+
+constexpr char kReportFile[] = "recording_report.json";
+constexpr std::chrono::milliseconds kSyncPeriod(2);
+
+int64_t nowNs() { return recorder::rosTimeToNs(ros::Time::now()); }
+
+std::string recorderVersion() { return std::string("surgsync ") + SURGSYNC_VERSION + " online_recorder"; }
+
+}  // namespace
+
+OnlineRecorder::OnlineRecorder(ros::NodeHandle nh, ros::NodeHandle private_nh)
+    : nh_(nh), private_nh_(private_nh) {}
+
+OnlineRecorder::~OnlineRecorder() {
+  // Normal runs have joined everything in stopAndFinalize(); this covers early exits.
+  sync_running_ = false;
+  if (sync_thread_.joinable()) sync_thread_.join();
+  if (queue_) queue_->close();
+  for (std::thread& writer : writers_) {
+    if (writer.joinable()) writer.join();
+  }
+}
+
+bool OnlineRecorder::configure() {
+  std::string error;
+  if (!readOnlineConfig(private_nh_, &config_, &error)) {
+    ROS_FATAL("online_recorder: %s", error.c_str());
+    return false;
+  }
+  streams_ = recorder::buildStreams(config_.common.streams);
+  std::vector<SyncStreamOptions> options;
+  for (const StreamSpec& spec : streams_) {
+    SyncStreamOptions o;
+    o.name = spec.id;
+    o.required = true;
+    o.tolerance_ns = recorder::msToNs(config_.tolerance_ms);
+    if (spec.kind == SampleKind::kContact) {
+      o.mode = StreamMode::kHeld;
+      o.required = false;
+      o.tolerance_ns = recorder::msToNs(config_.contact_max_age_ms);
+    } else if (spec.camera_row && spec.camera_row->id == recorder::CameraId::kSide) {
+      // The side camera has its own tolerance but is required per frame once configured: every
+      // per-frame folder of a raw clip must hold the same indices, so a frame cannot lack it.
+      o.tolerance_ns = recorder::msToNs(config_.side_tolerance_ms);
+    }
+    options.push_back(o);
+    if (spec.arm_row && std::string(spec.arm_row->topic_suffix) == "measured_js") {
+      measured_js_stream_[spec.arm] = static_cast<size_t>(spec.index);
+    }
+  }
+  policy_ = std::make_unique<Policy>(options, recorder::secToNs(config_.buffer_span_s),
+                                     recorder::msToNs(config_.arrival_wait_ms));
+  queue_ = std::make_unique<PacketQueue<Packet>>(static_cast<size_t>(config_.queue_size));
+  // Write the effective defaults back so `rosparam get` shows what is used.
+  private_nh_.setParam("tolerance_ms", config_.tolerance_ms);
+  private_nh_.setParam("writer_threads", config_.writer_threads);
+  private_nh_.setParam("png_compression", config_.png_compression);
+  ROS_INFO("online_recorder: %zu streams, tolerance %.1f ms, %d writer threads, PNG %s level %d",
+           streams_.size(), config_.tolerance_ms, config_.writer_threads,
+           config_.png_encoder.c_str(), config_.png_compression);
+  return true;
+}
+
+bool OnlineRecorder::start() {
+  std::string error;
+  clip_ = std::make_unique<ClipWriter>(streams_);
+  if (!clip_->open(config_.common.data_root, config_.dataset, &error)) {
+    ROS_FATAL("online_recorder: %s", error.c_str());
+    return false;
+  }
+  if (!clip_->writeJson("meta_data.json", metaDataJson(config_.common.meta, recorderVersion()),
+                        &error)) {
+    ROS_FATAL("online_recorder: %s", error.c_str());
+    return false;
+  }
+  if (!config_.common.hand_eye_dir.empty()) {
+    const int copied = recorder::copyFilesWithSuffix(
+        config_.common.hand_eye_dir, (fs::path(clip_->clipDir()) / "hand_eye_calibration").string(),
+        ".json", &error);
+    if (copied < 0) {
+      ROS_FATAL("online_recorder: %s", error.c_str());
+      return false;
+    }
+    ROS_INFO("online_recorder: copied %d hand-eye file(s) from %s", copied,
+             config_.common.hand_eye_dir.c_str());
+  }
+  stop_ = std::make_unique<recorder::StopControl>(private_nh_);
+  recorder::SubscriberCallbacks callbacks;
+  callbacks.on_kinematic = [this](const StreamSpec& s, recorder::KinematicSample&& k) {
+    onSample(s, recorder::Sample(std::move(k)));
+  };
+  callbacks.on_image = [this](const StreamSpec& s, recorder::ImageFrame&& f) {
+    {
+      std::lock_guard<std::mutex> lock(calibration_mutex_);
+      image_size_.emplace(s.index, f.bgr.size());
+    }
+    onSample(s, recorder::Sample(std::move(f)));
+  };
+  callbacks.on_contact = [this](const StreamSpec& s, recorder::ContactSample&& c) {
+    onSample(s, recorder::Sample(std::move(c)));
+  };
+  callbacks.on_camera_info = [this](const StreamSpec& s, const recorder::CameraCalibration& c) {
+    onCameraInfo(s, c);
+  };
+  subscribers_ = std::make_unique<recorder::SubscriberSet>(nh_, streams_, callbacks);
+  started_ns_ = nowNs();
+  started_wall_ = std::chrono::steady_clock::now();
+  for (int i = 0; i < config_.writer_threads; ++i) writers_.emplace_back(&OnlineRecorder::writerLoop, this);
+  sync_running_ = true;
+  sync_thread_ = std::thread(&OnlineRecorder::syncLoop, this);
+  subscribers_->start(config_.common.no_data_warning_s);
+  stop_->start(config_.common.duration_s);
+  ROS_INFO("online_recorder: recording into %s", clip_->clipDir().c_str());
+  return true;
+}
+
+void OnlineRecorder::onSample(const StreamSpec& spec, recorder::Sample&& sample) {
+  const int64_t stamp_ns = recorder::stampOf(sample);
+  bool accepted = false;
+  {
+    std::lock_guard<std::mutex> lock(policy_mutex_);
+    accepted = policy_->add(static_cast<size_t>(spec.index), stamp_ns, std::move(sample));
+  }
+  if (!accepted && stamp_ns == 0) {
+    ROS_WARN_THROTTLE(5.0, "%s: message with header stamp 0 (invalid data) ignored",
+                      spec.topic.c_str());
+  }
+}
+
+void OnlineRecorder::onCameraInfo(const StreamSpec& spec, const recorder::CameraCalibration& info) {
+  std::lock_guard<std::mutex> lock(calibration_mutex_);
+  camera_info_[spec.index] = info;
+  camera_info_[spec.index].camera_name = spec.id;
+}
+
+void OnlineRecorder::syncLoop() {
+  auto last_rate_time = std::chrono::steady_clock::now();
+  std::map<std::string, uint64_t> last_added;
+  while (sync_running_) {
+    std::vector<Policy::Match> matches;
+    {
+      std::lock_guard<std::mutex> lock(policy_mutex_);
+      matches = policy_->process(nowNs());
+      // The arms' observed publishing rate (measured_frequency), over the last second.
+      const auto now = std::chrono::steady_clock::now();
+      const double elapsed_s = std::chrono::duration<double>(now - last_rate_time).count();
+      if (elapsed_s >= 1.0) {
+        for (const auto& [arm, stream] : measured_js_stream_) {
+          const uint64_t added = policy_->stats().streams[stream].added;
+          measured_frequency_hz_[arm] = static_cast<double>(added - last_added[arm]) / elapsed_s;
+          last_added[arm] = added;
+        }
+        last_rate_time = now;
+      }
+    }
+    emit(std::move(matches));
+    std::this_thread::sleep_for(kSyncPeriod);
+  }
+}
+
+void OnlineRecorder::emit(std::vector<Policy::Match>&& matches) {
+  for (Policy::Match& match : matches) {
+    Packet packet;
+    packet.seq = next_seq_++;
+    packet.reference_ns = match.reference_ns;
+    packet.measured_frequency_hz = measured_frequency_hz_;
+    packet.samples.resize(match.samples.size());
+    double worst_ms = 0.0;
+    std::string worst_stream;
+    for (size_t s = 0; s < match.samples.size(); ++s) {
+      if (!match.samples[s]) continue;
+      if (s > 0 && streams_[s].kind != SampleKind::kContact) {
+        const double latency_ms = recorder::nsToMs(std::llabs(match.samples[s]->stamp_ns - match.reference_ns));
+        if (latency_ms >= worst_ms) {
+          worst_ms = latency_ms;
+          worst_stream = streams_[s].id;
+        }
+      }
+      packet.samples[s] = std::move(match.samples[s]->payload);
+    }
+    {
+      std::lock_guard<std::mutex> lock(results_mutex_);
+      if (worst_ms >= worst_latency_ms_) {
+        worst_latency_ms_ = worst_ms;
+        worst_latency_stream_ = worst_stream;
+      }
+    }
+    std::optional<Packet> dropped = queue_->push(std::move(packet));
+    if (dropped) {
+      ROS_WARN_THROTTLE(2.0, "online_recorder: writer queue full (%zu packets): dropped the oldest "
+                        "unwritten packet; lower png_compression or raise writer_threads",
+                        queue_->capacity());
+    }
+  }
+}
+
+void OnlineRecorder::writerLoop() {
+  PngBackend backend = PngBackend::kLibdeflate;
+  parsePngBackend(config_.png_encoder, &backend);
+  PngEncoder encoder(backend, config_.png_compression);
+  while (std::optional<Packet> packet = queue_->pop()) {
+    NonFiniteCounter non_finite;
+    uint64_t bytes = 0;
+    std::string error;
+    const bool ok = clip_->writeFrame(*packet, &encoder, &non_finite, &bytes, &error);
+    FrameStamps stamps;
+    stamps.reference_ns = packet->reference_ns;
+    stamps.stamps_ns.assign(packet->samples.size(), 0);
+    for (size_t s = 0; s < packet->samples.size(); ++s) {
+      if (packet->samples[s]) stamps.stamps_ns[s] = recorder::stampOf(*packet->samples[s]);
+    }
+    std::lock_guard<std::mutex> lock(results_mutex_);
+    bytes_written_ += bytes;
+    non_finite_values_ += non_finite.count;
+    if (ok) {
+      written_[packet->seq] = std::move(stamps);
+    } else {
+      ++write_failures_;
+      ROS_ERROR_THROTTLE(2.0, "online_recorder: frame %llu not written: %s",
+                         static_cast<unsigned long long>(packet->seq), error.c_str());
+    }
+  }
+}
+
+void OnlineRecorder::printStatus(double elapsed_s) {
+  uint64_t written = 0;
+  double worst_ms = 0.0;
+  std::string worst_stream;
+  {
+    std::lock_guard<std::mutex> lock(results_mutex_);
+    written = written_.size();
+    worst_ms = worst_latency_ms_;
+    worst_stream = worst_latency_stream_;
+    worst_latency_ms_ = 0.0;
+    worst_latency_stream_.clear();
+  }
+  uint64_t match_drops = 0;
+  {
+    std::lock_guard<std::mutex> lock(policy_mutex_);
+    match_drops = policy_->stats().dropped;
+  }
+  const double rate = static_cast<double>(written - written_at_last_status_) / elapsed_s;
+  written_at_last_status_ = written;
+  ROS_INFO("online_recorder: %.1f packets/s written (%llu total), queue %zu/%zu, drops: %llu "
+           "match + %llu queue, worst latency %.2f ms%s%s",
+           rate, static_cast<unsigned long long>(written), queue_->size(), queue_->capacity(),
+           static_cast<unsigned long long>(match_drops),
+           static_cast<unsigned long long>(queue_->droppedCount()), worst_ms,
+           worst_stream.empty() ? "" : " ", worst_stream.c_str());
+}
+
+int OnlineRecorder::run() {
+  if (!start()) return 1;
+  auto last_status = std::chrono::steady_clock::now();
+  while (!stop_->waitFor(std::min(0.1, config_.status_period_s))) {
+    const auto now = std::chrono::steady_clock::now();
+    const double elapsed_s = std::chrono::duration<double>(now - last_status).count();
+    if (elapsed_s >= config_.status_period_s) {
+      printStatus(elapsed_s);
+      last_status = now;
+    }
+  }
+  stopAndFinalize(stop_->reason());
+  return 0;
+}
+
+void OnlineRecorder::stopAndFinalize(const std::string& reason) {
+  // 1. Cut-off: references after it are not recorded; those before it still get their chance to
+  //    see the samples that were in flight.
+  const int64_t cutoff_ns = nowNs();
+  ROS_INFO("online_recorder: stopping (%s); finishing matching up to the cut-off stamp",
+           reason.c_str());
+  const int64_t settle_ns =
+      recorder::msToNs(std::max({config_.tolerance_ms, config_.side_tolerance_ms}) +
+                       config_.arrival_wait_ms);
+  const auto settle_deadline = std::chrono::steady_clock::now() +
+                               std::chrono::nanoseconds(settle_ns) + std::chrono::seconds(1);
+  while (nowNs() < cutoff_ns + settle_ns && std::chrono::steady_clock::now() < settle_deadline) {
+    std::this_thread::sleep_for(kSyncPeriod);
+  }
+  // 2. No more input; decide what is left up to the cut-off.
+  subscribers_->shutdown();
+  sync_running_ = false;
+  sync_thread_.join();
+  std::vector<Policy::Match> rest;
+  {
+    std::lock_guard<std::mutex> lock(policy_mutex_);
+    rest = policy_->flush(cutoff_ns);
+  }
+  emit(std::move(rest));
+  // 3. Drain: every queued packet is written.
+  ROS_INFO("online_recorder: writing the %zu queued packets", queue_->size());
+  queue_->close();
+  for (std::thread& writer : writers_) writer.join();
+  writers_.clear();
+  // 4. Finalize: drop incomplete frames, renumber, calibration, report, marker.
+  std::vector<uint64_t> complete;
+  std::vector<FrameStamps> frames;
+  {
+    std::lock_guard<std::mutex> lock(results_mutex_);
+    for (const auto& [seq, stamps] : written_) {
+      complete.push_back(seq);
+      frames.push_back(stamps);
+    }
+  }
+  std::string error;
+  bool ok = clip_->finalize(complete, &error);
+  if (!ok) ROS_ERROR("online_recorder: %s", error.c_str());
+  if (ok && !writeCalibration(&error)) {
+    ROS_ERROR("online_recorder: %s", error.c_str());
+    ok = false;
+  }
+  const nlohmann::json report = buildReport(reason, cutoff_ns, frames);
+  if (!clip_->writeJson(kReportFile, report, &error)) {
+    ROS_ERROR("online_recorder: %s", error.c_str());
+    ok = false;
+  }
+  if (ok && !clip_->markFinished(&error)) {
+    ROS_ERROR("online_recorder: %s", error.c_str());
+    ok = false;
+  }
+  const auto& all = report["latency_ms"]["all_topics"];
+  ROS_INFO("online_recorder: %s: %zu frames, %.2f +- %.2f Hz, latency %.2f +- %.2f ms "
+           "(median %.2f, p99 %.2f, max %.2f); report: %s/%s",
+           ok ? "clip finished" : "clip NOT finalized", frames.size(),
+           report["rate_hz"]["mean"].get<double>(), report["rate_hz"]["std"].get<double>(),
+           all["mean"].get<double>(), all["std"].get<double>(), all["median"].get<double>(),
+           all["p99"].get<double>(), all["max"].get<double>(), clip_->clipDir().c_str(), kReportFile);
+}
+
+bool OnlineRecorder::writeCalibration(std::string* error) {
+  const fs::path calibration_dir = fs::path(clip_->clipDir()) / "camera_calibration";
+  if (!config_.common.calibration_dir.empty()) {
+    // Configured files win over camera_info (validated to have left.yaml/right.yaml).
+    for (const char* name : {"left.yaml", "right.yaml", "side.yaml", "stereo_calib_params.json"}) {
+      const fs::path from = fs::path(config_.common.calibration_dir) / name;
+      std::error_code ec;
+      if (!fs::exists(from, ec)) continue;
+      fs::copy_file(from, calibration_dir / name, fs::copy_options::overwrite_existing, ec);
+      if (ec) {
+        *error = "cannot copy " + from.string() + ": " + ec.message();
+        return false;
+      }
+    }
+    return true;
+  }
+  std::lock_guard<std::mutex> lock(calibration_mutex_);
+  const recorder::CameraCalibration* left = nullptr;
+  const recorder::CameraCalibration* right = nullptr;
+  for (const StreamSpec& spec : streams_) {
+    if (!spec.camera_row || spec.camera_row->id == recorder::CameraId::kSide) continue;
+    const auto info = camera_info_.find(spec.index);
+    if (info == camera_info_.end()) {
+      *error = "no camera_info received on " + spec.info_topic + ": camera_calibration/" +
+               spec.id + ".yaml not written (set ~calibration_dir to use calibration files)";
+      return false;
+    }
+    const auto size = image_size_.find(spec.index);
+    if (size != image_size_.end() &&
+        (size->second.width != info->second.width || size->second.height != info->second.height)) {
+      ROS_WARN("online_recorder: %s images are %dx%d but its camera_info says %dx%d",
+               spec.id.c_str(), size->second.width, size->second.height, info->second.width,
+               info->second.height);
+    }
+    (spec.camera_row->id == recorder::CameraId::kLeft ? left : right) = &info->second;
+  }
+  if (!left) return true;
+  if (!clip_->writeText("camera_calibration/left.yaml",
+                        recorder::cameraCalibrationYaml(*left, recorder::StereoExtrinsics{}), error)) {
+    return false;
+  }
+  if (!right) return true;
+  if (!clip_->writeText("camera_calibration/right.yaml",
+                        recorder::cameraCalibrationYaml(*right, recorder::stereoFromCameraInfo(*left, *right)),
+                        error)) {
+    return false;
+  }
+  const nlohmann::json stereo = recorder::stereoCalibParams(*left, *right);
+  if (stereo["baseline_m"].get<double>() > 0.0) {
+    return clip_->writeJson("camera_calibration/stereo_calib_params.json", stereo, error);
+  }
+  ROS_WARN("online_recorder: the right camera_info has no baseline (P[0][3] = 0): "
+           "stereo_calib_params.json not written");
+  return true;
+}
+
+nlohmann::json OnlineRecorder::buildReport(const std::string& stop_reason, int64_t cutoff_ns,
+                                           const std::vector<FrameStamps>& frames) const {
+  using nlohmann::json;
+  const OnlineRecorderConfig& c = config_;
+  json settings = {
+      {"arms", c.common.streams.arms},
+      {"camera_ns", c.common.streams.camera_ns},
+      {"mono", c.common.streams.mono},
+      {"side_camera", c.common.streams.side_camera},
+      {"side_ns", c.common.streams.side_ns},
+      {"contact_arms", c.common.streams.contact_arms},
+      {"data_root", c.common.data_root},
+      {"dataset", c.dataset},
+      {"calibration_dir", c.common.calibration_dir},
+      {"hand_eye_dir", c.common.hand_eye_dir},
+      {"duration_s", c.common.duration_s},
+      {"tolerance_ms", c.tolerance_ms},
+      {"side_tolerance_ms", c.side_tolerance_ms},
+      {"contact_max_age_ms", c.contact_max_age_ms},
+      {"arrival_wait_ms", c.arrival_wait_ms},
+      {"buffer_span_s", c.buffer_span_s},
+      {"queue_size", c.queue_size},
+      {"writer_threads", c.writer_threads},
+      {"png_compression", c.png_compression},
+      {"png_encoder", c.png_encoder},
+      {"hdf5", c.hdf5},
+  };
+  json versions = {{"surgsync", SURGSYNC_VERSION},
+                   {"roscpp", std::to_string(ROS_VERSION_MAJOR) + "." +
+                                  std::to_string(ROS_VERSION_MINOR) + "." +
+                                  std::to_string(ROS_VERSION_PATCH)},
+                   {"opencv", CV_VERSION},
+                   {"libdeflate", LIBDEFLATE_VERSION_STRING}};
+  std::lock_guard<std::mutex> policy_lock(policy_mutex_);
+  const SyncStats& stats = policy_->stats();
+  json streams = json::array();
+  json match_drops = json::object();
+  json optional_absent = json::object();
+  json zero_stamps = json::object();
+  for (const StreamSpec& spec : streams_) {
+    const SyncStreamStats& st = stats.streams[spec.index];
+    json misses = json::object();
+    for (int cause = 0; cause < kMissCauseCount; ++cause) {
+      misses[missCauseName(static_cast<MissCause>(cause))] = st.misses[cause];
+    }
+    if (st.misses_total() > 0) {
+      (policy_->options(spec.index).required ? match_drops : optional_absent)[spec.id] = misses;
+    }
+    if (st.zero_stamps > 0) zero_stamps[spec.id] = st.zero_stamps;
+    streams.push_back({{"id", spec.id},
+                       {"topic", spec.topic},
+                       {"required", policy_->options(spec.index).required},
+                       {"messages", subscribers_->messageCount(spec.index)},
+                       {"rejected", subscribers_->rejectedCount(spec.index)},
+                       {"zero_stamps", st.zero_stamps},
+                       {"evicted_unused", st.evicted}});
+  }
+  std::vector<int64_t> reference_stamps;
+  for (const FrameStamps& f : frames) reference_stamps.push_back(f.reference_ns);
+  std::lock_guard<std::mutex> results_lock(results_mutex_);
+  const double wall_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - started_wall_).count();
+  return {
+      {"recorder", recorderVersion()},
+      {"versions", versions},
+      {"settings", settings},
+      {"clip", clip_->clipDir()},
+      {"started_ns", started_ns_},
+      {"cutoff_ns", cutoff_ns},
+      {"wall_time_s", wall_s},
+      {"stop_reason", stop_reason},
+      {"contact_sensors", c.common.streams.contact_arms},
+      {"streams", streams},
+      {"references_received", stats.references},
+      {"packets_admitted", stats.admitted},
+      {"packets_written", frames.size()},
+      {"frames", frames.size()},
+      {"bytes_written", bytes_written_},
+      {"non_finite_values_written_as_0", non_finite_values_},
+      {"drops",
+       {{"match_total", stats.dropped},
+        {"match_by_stream", match_drops},
+        {"queue_overflow", queue_->droppedCount()},
+        {"write_failed", write_failures_},
+        {"reference_out_of_order", stats.out_of_order_references},
+        {"reference_after_cutoff", stats.after_cutoff},
+        {"reference_evicted", stats.streams[0].evicted},
+        {"zero_stamps", zero_stamps}}},
+      {"optional_absent", optional_absent},
+      {"rate_hz", summaryJson(ratePerSecond(reference_stamps))},
+      {"latency_ms", latencyReport(streams_, frames)},
+  };
+}
+
+}  // namespace online
+}  // namespace surgsync

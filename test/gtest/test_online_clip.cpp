@@ -1,0 +1,253 @@
+// The clip side of the online recorder without ROS: PNG encoder, per-frame JSON, ClipWriter
+// finalization (gaps, partial frames), report statistics.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include "surgsync/online/clip_frame.h"
+#include "surgsync/online/clip_writer.h"
+#include "surgsync/online/latency_stats.h"
+#include "surgsync/online/png_encoder.h"
+#include "surgsync/online/recording_report.h"
+#include "surgsync/recorder/time_units.h"
+
+using namespace surgsync::online;
+using namespace surgsync::recorder;
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+cv::Mat testImage(int seed) {
+  cv::Mat image(48, 64, CV_8UC3);
+  cv::RNG(seed).fill(image, cv::RNG::UNIFORM, 0, 256);
+  return image;
+}
+
+StreamSelection smallSelection() {
+  StreamSelection selection;
+  selection.arms = {"PSM1", "ECM"};
+  selection.contact_arms = {"PSM1"};
+  return selection;
+}
+
+// A packet where every stream has a sample stamped reference + offset(stream index) us.
+Packet fullPacket(const std::vector<StreamSpec>& streams, uint64_t seq, int64_t reference_ns) {
+  Packet packet;
+  packet.seq = seq;
+  packet.reference_ns = reference_ns;
+  packet.measured_frequency_hz["PSM1"] = 1000.0;
+  packet.samples.resize(streams.size());
+  for (const StreamSpec& spec : streams) {
+    const int64_t stamp_ns = reference_ns + 1000 * spec.index;
+    if (spec.kind == SampleKind::kImage) {
+      ImageFrame frame;
+      frame.stamp_ns = stamp_ns;
+      frame.bgr = testImage(static_cast<int>(seq * 10 + spec.index));
+      packet.samples[spec.index] = Sample(frame);
+    } else if (spec.kind == SampleKind::kContact) {
+      packet.samples[spec.index] = Sample(ContactSample{stamp_ns, stamp_ns, true});
+    } else {
+      KinematicSample k;
+      k.stamp_ns = stamp_ns;
+      k.receive_ns = stamp_ns + 5;
+      if (spec.kind == SampleKind::kJointState) {
+        JointStateData js;
+        js.position.assign(6, 0.25);
+        js.velocity.assign(6, 0.5);
+        js.effort.assign(6, 0.75);
+        k.data = js;
+      } else if (spec.kind == SampleKind::kPose) {
+        PoseData pose;
+        pose.position = {{0.1, 0.2, 0.3}};
+        k.data = pose;
+      } else {
+        TwistData twist;
+        twist.linear = {{1, 2, 3}};
+        twist.angular = {{4, 5, 6}};
+        k.data = twist;
+      }
+      packet.samples[spec.index] = Sample(k);
+    }
+  }
+  return packet;
+}
+
+json readJson(const fs::path& path) {
+  std::ifstream in(path);
+  return json::parse(in);
+}
+
+struct TempDir {
+  fs::path path;
+  TempDir() {
+    path = fs::temp_directory_path() /
+           ("surgsync_online_test_" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) +
+            "_" + ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(path);
+  }
+  ~TempDir() { fs::remove_all(path); }
+};
+
+}  // namespace
+
+TEST(PngEncoder, LibdeflateRoundTripsExactlyInBgrOrder) {
+  const cv::Mat image = testImage(3);
+  for (int level : {0, 1, 6}) {
+    PngEncoder encoder(PngBackend::kLibdeflate, level);
+    std::vector<uint8_t> png;
+    std::string error;
+    ASSERT_TRUE(encoder.encode(image, &png, &error)) << error;
+    const cv::Mat decoded = cv::imdecode(png, cv::IMREAD_UNCHANGED);
+    ASSERT_EQ(decoded.type(), CV_8UC3);
+    EXPECT_EQ(cv::norm(decoded, image, cv::NORM_INF), 0.0) << "level " << level;
+  }
+}
+
+TEST(PngEncoder, RejectsNonBgrImages) {
+  PngEncoder encoder(PngBackend::kLibdeflate, 1);
+  std::vector<uint8_t> png;
+  std::string error;
+  EXPECT_FALSE(encoder.encode(cv::Mat(4, 4, CV_16UC1), &png, &error));
+  EXPECT_FALSE(error.empty());
+}
+
+TEST(ClipFrame, KinematicJsonHasTheRawClipLayout) {
+  const auto streams = buildStreams(smallSelection());
+  const Packet packet = fullPacket(streams, 0, secToNs(5));
+  NonFiniteCounter nf;
+  const json psm = kinematicJson("PSM1", streams, packet, &nf);
+  ASSERT_TRUE(psm.is_array());
+  ASSERT_EQ(psm.size(), 1u);
+  const json& arm = psm[0]["arm"];
+  EXPECT_EQ(arm["measured_data"]["measured_js"]["position"].size(), 6u);
+  EXPECT_EQ(arm["measured_data"]["measured_cp"]["orientation"].size(), 4u);
+  EXPECT_EQ(arm["measured_data"]["measured_cp"]["velocity"], json({1, 2, 3, 4, 5, 6}));
+  EXPECT_EQ(arm["measured_data"]["local_measured_cp"]["position"], json({0.1, 0.2, 0.3}));
+  EXPECT_TRUE(arm["setpoint_data"].contains("setpoint_cp"));
+  EXPECT_EQ(psm[0]["jaw"]["measured_data"]["position"].size(), 6u);  // all joints of that topic
+  EXPECT_EQ(psm[0]["measured_frequency"], 1000.0);
+  const json ecm = kinematicJson("ECM", streams, packet, &nf);
+  EXPECT_FALSE(ecm[0].contains("jaw"));
+  EXPECT_FALSE(ecm[0].contains("measured_frequency"));
+  EXPECT_EQ(nf.count, 0u);
+}
+
+TEST(ClipFrame, NonFiniteValuesAreWrittenAsZeroAndCounted) {
+  const auto streams = buildStreams(smallSelection());
+  Packet packet = fullPacket(streams, 0, secToNs(5));
+  for (const StreamSpec& spec : streams) {
+    if (spec.id == "PSM1/measured_js") {
+      auto& js = std::get<JointStateData>(std::get<KinematicSample>(*packet.samples[spec.index]).data);
+      js.effort[2] = std::numeric_limits<double>::quiet_NaN();
+    }
+  }
+  NonFiniteCounter nf;
+  const json psm = kinematicJson("PSM1", streams, packet, &nf);
+  EXPECT_EQ(nf.count, 1u);
+  EXPECT_EQ(psm[0]["arm"]["measured_data"]["measured_js"]["effort"][2], 0.0);
+  EXPECT_EQ(psm.dump().find("NaN"), std::string::npos);
+}
+
+TEST(ClipFrame, TimeSynCarriesEveryStampUsed) {
+  const auto streams = buildStreams(smallSelection());
+  const int64_t reference_ns = secToNs(5) + 123;
+  const Packet packet = fullPacket(streams, 0, reference_ns);
+  const json ts = timeSynJson(streams, packet);
+  EXPECT_EQ(ts["image_left_stamp"], json({{"sec", 5}, {"nsec", 123}}));
+  EXPECT_TRUE(ts.contains("image_right_stamp"));
+  EXPECT_TRUE(ts["Kinematics_set_1"]["PSM1"]["jaw"].contains("setpoint_stamp"));
+  EXPECT_TRUE(ts["Kinematics_set_1"]["ECM"]["measured_data"].contains("local_measured_cp_stamp"));
+  EXPECT_FALSE(ts["Kinematics_set_1"]["ECM"].contains("jaw"));
+  EXPECT_TRUE(ts["contact_stamps"].contains("PSM1"));
+  const json contact = contactJson(streams, packet);
+  EXPECT_EQ(contact, json({{"PSM1", 1}, {"PSM2", 0}}));
+}
+
+// provisional frames: 0 1 2 3 4 ; 1 is lost (never written), 3 is partial (no time_syn)
+// finalize(complete = 0 2 4)  ->  frames 0 1 2 = old 0 2 4, nothing partial left
+TEST(ClipWriter, FinalizeRemovesPartialFramesAndRenumbersInOrder) {
+  TempDir tmp;
+  const auto streams = buildStreams(smallSelection());
+  ClipWriter writer(streams);
+  std::string error;
+  ASSERT_TRUE(writer.open(tmp.path.string(), "online", &error)) << error;
+  EXPECT_EQ(fs::path(writer.clipDir()).filename(), "0");
+  PngEncoder encoder(PngBackend::kLibdeflate, 1);
+  for (uint64_t seq : {0, 2, 3, 4}) {
+    NonFiniteCounter nf;
+    uint64_t bytes = 0;
+    ASSERT_TRUE(writer.writeFrame(fullPacket(streams, seq, secToNs(10 + seq)), &encoder, &nf,
+                                  &bytes, &error))
+        << error;
+    EXPECT_GT(bytes, 0u);
+  }
+  const fs::path clip = writer.clipDir();
+  fs::remove(clip / "time_syn" / "3.json");                         // frame 3 cut short
+  std::ofstream(clip / "image" / "left" / ".5.png.tmp") << "partial";  // a write in progress
+  ASSERT_TRUE(writer.finalize({0, 2, 4}, &error)) << error;
+  for (const FrameFolder& folder : frameFolders(streams)) {
+    std::vector<std::string> names;
+    for (const auto& entry : fs::directory_iterator(clip / folder.path)) {
+      names.push_back(entry.path().filename().string());
+    }
+    std::sort(names.begin(), names.end());
+    EXPECT_EQ(names, (std::vector<std::string>{"0" + folder.extension, "1" + folder.extension,
+                                               "2" + folder.extension}))
+        << folder.path;
+  }
+  // Renumbered in stamp order: new frame 1 is old frame 2 (stamp 12 s), new 2 is old 4.
+  EXPECT_EQ(readJson(clip / "time_syn" / "1.json")["image_left_stamp"]["sec"], 12);
+  EXPECT_EQ(readJson(clip / "time_syn" / "2.json")["image_left_stamp"]["sec"], 14);
+  const cv::Mat left1 = cv::imread((clip / "image" / "left" / "1.png").string(), cv::IMREAD_UNCHANGED);
+  EXPECT_EQ(cv::norm(left1, testImage(2 * 10 + 0), cv::NORM_INF), 0.0);
+  EXPECT_TRUE(fs::exists(clip / ".recording_in_progress"));
+  ASSERT_TRUE(writer.markFinished(&error));
+  EXPECT_FALSE(fs::exists(clip / ".recording_in_progress"));
+  EXPECT_TRUE(fs::is_directory(clip / "hand_eye_calibration"));
+  // The next clip gets the next index.
+  ClipWriter second(streams);
+  ASSERT_TRUE(second.open(tmp.path.string(), "online", &error)) << error;
+  EXPECT_EQ(fs::path(second.clipDir()).filename(), "1");
+}
+
+TEST(ReportStats, SummaryMatchesHandComputedValues) {
+  const Summary s = summarize({4.0, 1.0, 3.0, 2.0});
+  EXPECT_EQ(s.count, 4u);
+  EXPECT_DOUBLE_EQ(s.mean, 2.5);
+  EXPECT_DOUBLE_EQ(s.std, std::sqrt(1.25));
+  EXPECT_DOUBLE_EQ(s.median, 2.5);
+  EXPECT_DOUBLE_EQ(s.p99, 3.0 + 0.97);  // rank 0.99 * 3 = 2.97 -> 3 + 0.97 * (4 - 3)
+  EXPECT_DOUBLE_EQ(s.max, 4.0);
+  EXPECT_EQ(summarize({}).count, 0u);
+}
+
+TEST(ReportStats, RatePerWholeSecondOfReferenceTime) {
+  // 10 packets in second 0, 20 in second 1, one at 2.5 s (partial second 2, left out)
+  std::vector<int64_t> stamps;
+  for (int i = 0; i < 10; ++i) stamps.push_back(msToNs(100 * i));
+  for (int i = 0; i < 20; ++i) stamps.push_back(msToNs(1000 + 50 * i));
+  stamps.push_back(msToNs(2500));
+  const Summary rate = ratePerSecond(stamps);
+  EXPECT_EQ(rate.count, 2u);
+  EXPECT_DOUBLE_EQ(rate.mean, 15.0);
+  EXPECT_DOUBLE_EQ(rate.std, 5.0);
+}
+
+TEST(ReportStats, LatencyLeavesOutTheReferenceAndHeldStreams) {
+  const auto streams = buildStreams(smallSelection());
+  FrameStamps frame;
+  frame.reference_ns = secToNs(1);
+  frame.stamps_ns.assign(streams.size(), 0);
+  for (const StreamSpec& spec : streams) frame.stamps_ns[spec.index] = secToNs(1) - msToNs(2);
+  const json report = latencyReport(streams, {frame});
+  EXPECT_FALSE(report["per_topic"].contains("left"));
+  EXPECT_FALSE(report["per_topic"].contains("PSM1/contact"));
+  EXPECT_DOUBLE_EQ(report["per_topic"]["right"]["mean"].get<double>(), 2.0);
+  EXPECT_EQ(report["all_topics"]["count"], streams.size() - 2);
+}

@@ -1,0 +1,222 @@
+// NearestSyncPolicy driven with fake stamps, no master. Timelines: one column = 1 ms unless a case
+// says otherwise; R = reference (left image), lower-case letters = samples of another stream,
+// ^ = the sample the policy must pick.
+#include <gtest/gtest.h>
+
+#include "surgsync/online/nearest_sync_policy.h"
+#include "surgsync/recorder/time_units.h"
+
+using namespace surgsync::online;
+using surgsync::recorder::msToNs;
+
+namespace {
+
+constexpr int64_t kBase = 1000000000000;  // a realistic epoch-ish stamp, 1000 s
+int64_t at(double ms) { return kBase + msToNs(ms); }
+
+using Policy = NearestSyncPolicy<int>;
+
+// Reference + one required nearest stream "a", tolerance 10 ms, arrival wait 5 ms.
+Policy twoStreams(int64_t arrival_wait_ns = msToNs(5)) {
+  return Policy({{"left", true, StreamMode::kNearest, msToNs(10)},
+                 {"a", true, StreamMode::kNearest, msToNs(10)}},
+                msToNs(1000), arrival_wait_ns);
+}
+
+}  // namespace
+
+// ref:    ..........R...
+// a:      .....a......b.      a at -5 ms, b at +3 ms: b is closer, but only known once it arrives
+// output: nothing until b arrives, then R with b
+TEST(NearestSyncPolicy, ClosestSampleAcrossTheBoundary) {
+  Policy policy = twoStreams();
+  policy.add(1, at(95), 1);
+  policy.add(0, at(100), 0);
+  EXPECT_TRUE(policy.process(at(101)).empty());  // no sample after R yet, deadline not passed
+  policy.add(1, at(103), 2);
+  auto matches = policy.process(at(104));
+  ASSERT_EQ(matches.size(), 1u);
+  EXPECT_EQ(matches[0].reference_ns, at(100));
+  ASSERT_TRUE(matches[0].samples[1]);
+  EXPECT_EQ(matches[0].samples[1]->payload, 2);
+  EXPECT_EQ(matches[0].samples[1]->stamp_ns, at(103));
+}
+
+// ref:    ..........R..........|.....|   deadline = R + tolerance (10) + arrival wait (5)
+// a:      .........a...........
+// output: R with a, decided at the deadline (nothing after R ever came)
+TEST(NearestSyncPolicy, DecidesAtTheDeadlineWhenNothingFollows) {
+  Policy policy = twoStreams();
+  policy.add(1, at(99), 7);
+  policy.add(0, at(100), 0);
+  EXPECT_TRUE(policy.process(at(114.999)).empty());
+  auto matches = policy.process(at(115));
+  ASSERT_EQ(matches.size(), 1u);
+  EXPECT_EQ(matches[0].samples[1]->payload, 7);
+}
+
+// ref:    R
+// a:      a at exactly -10 ms (admitted), b at +10 ms + 1 ns (too late), c at -10 ms - 1 ns
+TEST(NearestSyncPolicy, ToleranceEdgesAreInclusive) {
+  {
+    Policy policy = twoStreams();
+    policy.add(0, at(100), 0);
+    policy.add(1, at(90), 1);
+    policy.add(1, at(120), 2);  // after R, farther than a
+    auto matches = policy.process(at(120));
+    ASSERT_EQ(matches.size(), 1u);
+    EXPECT_EQ(matches[0].samples[1]->stamp_ns, at(90));
+  }
+  {
+    Policy policy = twoStreams();
+    policy.add(0, at(100), 0);
+    policy.add(1, at(110) + 1, 1);
+    EXPECT_TRUE(policy.process(at(111)).empty());
+    EXPECT_EQ(policy.stats().dropped, 1u);
+    EXPECT_EQ(policy.stats().streams[1].misses[static_cast<int>(MissCause::kTooLate)], 1u);
+  }
+  {
+    Policy policy = twoStreams();
+    policy.add(1, at(90) - 1, 1);
+    policy.add(0, at(100), 0);
+    EXPECT_TRUE(policy.process(at(200)).empty());
+    EXPECT_EQ(policy.stats().streams[1].misses[static_cast<int>(MissCause::kTooEarly)], 1u);
+  }
+}
+
+// ref:    R (stamp 0) .... R
+// a:      0 (stamp 0) ..... (nothing else)
+// output: nothing; both zero stamps rejected on arrival, R dropped as "missing"
+TEST(NearestSyncPolicy, ZeroStampsAreNeverMatched) {
+  Policy policy = twoStreams();
+  EXPECT_FALSE(policy.add(0, 0, 0));
+  EXPECT_FALSE(policy.add(1, 0, 1));
+  EXPECT_TRUE(policy.add(0, at(100), 0));
+  EXPECT_TRUE(policy.process(at(200)).empty());
+  EXPECT_EQ(policy.stats().streams[0].zero_stamps, 1u);
+  EXPECT_EQ(policy.stats().streams[1].zero_stamps, 1u);
+  EXPECT_EQ(policy.stats().streams[1].misses[static_cast<int>(MissCause::kMissing)], 1u);
+  EXPECT_EQ(policy.stats().dropped, 1u);
+}
+
+// arrival order: a@103, a@98, R@100, a@101   (stamps in ms)
+// ref:    ..R...
+// a:      98 . 101 . 103     -> 101 (closest), although it arrived last
+TEST(NearestSyncPolicy, OutOfOrderArrival) {
+  Policy policy = twoStreams();
+  policy.add(1, at(103), 3);
+  policy.add(1, at(98), 1);
+  policy.add(0, at(100), 0);
+  policy.add(1, at(101), 2);
+  auto matches = policy.process(at(101));
+  ASSERT_EQ(matches.size(), 1u);
+  EXPECT_EQ(matches[0].samples[1]->payload, 2);
+}
+
+// ref:    ....R1....R2          R0 arrives after R2 was decided: discarded, counted
+TEST(NearestSyncPolicy, LateReferenceIsDiscardedNotReordered) {
+  Policy policy = twoStreams();
+  policy.add(1, at(100), 1);
+  policy.add(1, at(200), 2);
+  policy.add(1, at(300), 3);
+  policy.add(0, at(100), 0);
+  policy.add(0, at(200), 0);
+  EXPECT_EQ(policy.process(at(300)).size(), 2u);
+  EXPECT_FALSE(policy.add(0, at(150), 0));
+  EXPECT_EQ(policy.stats().out_of_order_references, 1u);
+}
+
+// a tie: a@95 and b@105 are both 5 ms from R: the earlier one wins
+TEST(NearestSyncPolicy, TieGoesToTheEarlierSample) {
+  Policy policy = twoStreams();
+  policy.add(1, at(95), 1);
+  policy.add(1, at(105), 2);
+  policy.add(0, at(100), 0);
+  auto matches = policy.process(at(105));
+  ASSERT_EQ(matches.size(), 1u);
+  EXPECT_EQ(matches[0].samples[1]->payload, 1);
+}
+
+// One column = 50 ms.
+// ref:      .R1..R2....R3
+// contact:  ..1.....0...        held state, max age 200 ms
+// output:   R1 (no state yet: absent, still admitted), R2 with 1, R3 with 0
+TEST(NearestSyncPolicy, HeldOptionalStreamTakesTheLatestStateAtOrBefore) {
+  Policy policy({{"left", true, StreamMode::kNearest, msToNs(10)},
+                 {"contact", false, StreamMode::kHeld, msToNs(200)}},
+                msToNs(1000), msToNs(5));
+  policy.add(0, at(50), 0);
+  policy.add(1, at(100), 1);
+  policy.add(0, at(200), 0);
+  policy.add(1, at(300), 0);
+  policy.add(0, at(400), 0);
+  auto matches = policy.process(at(1000));
+  ASSERT_EQ(matches.size(), 3u);
+  EXPECT_FALSE(matches[0].samples[1]);
+  EXPECT_EQ(matches[1].samples[1]->payload, 1);
+  EXPECT_EQ(matches[1].samples[1]->stamp_ns, at(100));
+  EXPECT_EQ(matches[2].samples[1]->payload, 0);
+  EXPECT_EQ(policy.stats().streams[1].misses[static_cast<int>(MissCause::kTooLate)], 1u);
+  EXPECT_EQ(policy.stats().dropped, 0u);
+}
+
+// ref:      R
+// contact:  1 ........ (older than the 200 ms max age)   -> absent, frame admitted
+TEST(NearestSyncPolicy, HeldStateOlderThanItsMaxAgeIsAbsent) {
+  Policy policy({{"left", true, StreamMode::kNearest, msToNs(10)},
+                 {"contact", false, StreamMode::kHeld, msToNs(200)}},
+                msToNs(1000), msToNs(5));
+  policy.add(1, at(0), 1);
+  policy.add(0, at(201), 0);
+  auto matches = policy.process(at(300));
+  ASSERT_EQ(matches.size(), 1u);
+  EXPECT_FALSE(matches[0].samples[1]);
+  EXPECT_EQ(policy.stats().streams[1].misses[static_cast<int>(MissCause::kTooEarly)], 1u);
+}
+
+// Three streams: b is required and silent.
+// ref:  R......
+// a:    a......
+// b:    .......   -> R dropped once; the cause is counted on b only
+TEST(NearestSyncPolicy, DropsAreCountedPerStreamAndCause) {
+  Policy policy({{"left", true, StreamMode::kNearest, msToNs(10)},
+                 {"a", true, StreamMode::kNearest, msToNs(10)},
+                 {"b", true, StreamMode::kNearest, msToNs(10)}},
+                msToNs(1000), msToNs(5));
+  policy.add(0, at(100), 0);
+  policy.add(1, at(100), 1);
+  EXPECT_TRUE(policy.process(at(200)).empty());
+  EXPECT_EQ(policy.stats().dropped, 1u);
+  EXPECT_EQ(policy.stats().streams[1].misses_total(), 0u);
+  EXPECT_EQ(policy.stats().streams[2].misses[static_cast<int>(MissCause::kMissing)], 1u);
+}
+
+// ref:    R1 ... | cut-off ... R2
+// a:      a1 (before R1 only)
+// flush(cut-off): R1 decided with what is there (no waiting), R2 discarded as after the cut-off
+TEST(NearestSyncPolicy, FlushDecidesUpToTheCutoff) {
+  Policy policy = twoStreams();
+  policy.add(1, at(99), 1);
+  policy.add(0, at(100), 0);
+  policy.add(0, at(300), 0);
+  EXPECT_TRUE(policy.process(at(101)).empty());
+  auto matches = policy.flush(at(200));
+  ASSERT_EQ(matches.size(), 1u);
+  EXPECT_EQ(matches[0].reference_ns, at(100));
+  EXPECT_EQ(policy.stats().after_cutoff, 1u);
+  EXPECT_EQ(policy.pendingReferences(), 0u);
+}
+
+// a 1 kHz stream and no reference for 2 s: the buffer keeps about buffer_span (1 s) of it
+TEST(NearestSyncPolicy, BuffersAreBoundedByTimeSpan) {
+  Policy policy = twoStreams();
+  for (int i = 1; i <= 2000; ++i) policy.add(1, at(i), i);
+  EXPECT_LE(policy.buffered(1), 1001u);
+  EXPECT_GE(policy.buffered(1), 999u);
+  EXPECT_EQ(policy.stats().streams[1].evicted, 2000u - policy.buffered(1));
+}
+
+TEST(NearestSyncPolicy, RejectsNonPositiveTolerance) {
+  EXPECT_THROW(Policy({{"left", true, StreamMode::kNearest, 0}}, msToNs(1000), 0),
+               std::invalid_argument);
+}

@@ -50,7 +50,7 @@ def _run_on_cluster_task(function: TaskFunction, context: Any, task: Any) -> Tup
 
 
 def run_cluster(function: TaskFunction, context: Any, tasks: Sequence[Any], scheduler: Any,
-                in_flight_per_worker: int = 4) -> Iterator[Tuple[Any, Any]]:
+                in_flight_per_worker: int = 4, connect_timeout_s: float = 10.0) -> Iterator[Tuple[Any, Any]]:
     """Run on a dask.distributed scheduler (an address such as tcp://host:8786, or a Client).
 
     Workers write their outputs to the clip folder, so the clip must be on storage the workers share.
@@ -61,14 +61,15 @@ def run_cluster(function: TaskFunction, context: Any, tasks: Sequence[Any], sche
         raise ProcessError("--scheduler needs dask.distributed: apt-get install python3-distributed") from err
     own_client = not isinstance(scheduler, distributed.Client)
     try:
-        client = distributed.Client(scheduler, set_as_default=False) if own_client else scheduler
+        client = (distributed.Client(scheduler, set_as_default=False, timeout=connect_timeout_s)
+                  if own_client else scheduler)
     except (OSError, ValueError, TimeoutError) as err:
         raise ProcessError(f"cannot connect to the dask scheduler {scheduler}: {err}") from err
     try:
         [context_future] = client.scatter([context], broadcast=True)
         limit = max(1, len(client.scheduler_info().get("workers", {})) * in_flight_per_worker)
         pending = iter(tasks)
-        running = distributed.as_completed()
+        running = distributed.as_completed(loop=client.loop)
 
         def submit_next() -> bool:
             for task in pending:

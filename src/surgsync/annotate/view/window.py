@@ -217,7 +217,7 @@ class AnnotationWindow(QtWidgets.QMainWindow):
         column.addWidget(meta_box)
         hint = QtWidgets.QLabel("F1: keyboard shortcuts")
         column.addWidget(hint)
-        dock = QtWidgets.QDockWidget("labels", self)
+        dock = QtWidgets.QDockWidget("labels at the cursor", self)
         dock.setFeatures(QtWidgets.QDockWidget.NoDockWidgetFeatures)
         dock.setWidget(panel)
         dock.setMinimumWidth(300)
@@ -574,7 +574,8 @@ class AnnotationWindow(QtWidgets.QMainWindow):
 
         def line(name: str, value, text: str) -> str:
             shown = "—" if value is None else html.escape(str(value))
-            return f"<tr><td><b>{html.escape(name)}</b></td><td>{shown}</td><td>{html.escape(text)}</td></tr>"
+            meaning = f"<br><span style='color:#555'>{html.escape(text)}</span>" if text else ""
+            return f"<p style='margin:0 0 4px 0'><b>{html.escape(name)}</b>&nbsp; {shown}{meaning}</p>"
 
         rows = [line(f"contact {t.arm}", doc.value(t, frame), "") for t in CONTACT_TRACKS]
         rows.append(line("phase", phase, vocabulary.describe(PHASE, phase) if phase else ""))
@@ -588,8 +589,7 @@ class AnnotationWindow(QtWidgets.QMainWindow):
             rows.append(line(f"jaw {arm}", f"{value:.3f} rad" if value == value else None, ""))
         start, end = self.span()
         selection = f"{start}..{end} ({end - start + 1} frames)" if self.mark_start is not None else "none"
-        self.cursor_info.setText(f"<table cellspacing=3>{''.join(rows)}</table>"
-                                 f"<p><b>selection</b> {selection}</p>")
+        self.cursor_info.setText("".join(rows) + f"<p><b>selection</b>&nbsp; {selection}</p>")
         self.position_label.setText(f"{frame} / {doc.frame_count - 1}   t = {self.playback.time_s(frame):.2f} s   "
                                     f"{self.playback.speed:g}x")
 

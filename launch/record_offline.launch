@@ -1,0 +1,42 @@
+<!-- Offline raw logger: every frame and every sample into <data_root>/offline_raw/<n>/, matched
+     afterwards by `rosrun surgsync detached_match.py <raw_dir>`. Same arguments as
+     record_online.launch, plus `codec`. Every parameter and its default: config/recorder.yaml
+     (shared) and config/raw_logger.yaml; an argument left empty keeps that value.
+     Example: roslaunch surgsync record_offline.launch sim:=true duration:=10 side_camera:=true -->
+<launch>
+  <arg name="arms" default="" doc="recorded arms, e.g. 'PSM1 PSM2 ECM'"/>
+  <arg name="camera_ns" default="" doc="stereo rig namespace (default /endoscope)"/>
+  <arg name="mono" default="" doc="true: left camera only"/>
+  <arg name="side_camera" default="" doc="true: record the side camera too"/>
+  <arg name="data_root" default="" doc="raw logs go to DATA_ROOT/offline_raw/N/"/>
+  <arg name="duration" default="" doc="s; stop after this long (0: until q, Ctrl-C or ~stop)"/>
+  <arg name="user_id" default=""/>
+  <arg name="skill_level" default="" doc="Expert | Intermediate | Novice | Others"/>
+  <arg name="case_type" default="" doc="Clinical | Ex-vivo | Table-Top Phantom | Digital Simulation | Physical Simulation | Others"/>
+  <arg name="task" default=""/>
+  <arg name="codec" default="" doc="mjpeg (fast, default) or ffv1 (lossless)"/>
+  <arg name="sim" default="false" doc="true: also start the simulated dVRK, cameras and contact bridge"/>
+  <arg name="output" default="screen"/>
+
+  <include if="$(arg sim)" file="$(find surgsync)/launch/sim.launch">
+    <arg name="arms" value="$(arg arms)"/>
+    <arg name="enable_side" value="$(arg side_camera)"/>
+  </include>
+  <include if="$(arg sim)" file="$(find surgsync)/launch/contact_bridge.launch"/>
+
+  <node pkg="surgsync" type="raw_logger" name="raw_logger" output="$(arg output)" required="true">
+    <rosparam command="load" file="$(find surgsync)/config/recorder.yaml"/>
+    <rosparam command="load" file="$(find surgsync)/config/raw_logger.yaml"/>
+    <param if="$(eval arms != '')" name="arms" type="str" value="$(arg arms)"/>
+    <param if="$(eval camera_ns != '')" name="camera_ns" type="str" value="$(arg camera_ns)"/>
+    <param if="$(eval mono != '')" name="mono" type="bool" value="$(arg mono)"/>
+    <param if="$(eval side_camera != '')" name="side_camera" type="bool" value="$(arg side_camera)"/>
+    <param if="$(eval data_root != '')" name="data_root" type="str" value="$(arg data_root)"/>
+    <param if="$(eval duration != '')" name="duration" type="double" value="$(arg duration)"/>
+    <param if="$(eval user_id != '')" name="user_id" type="str" value="$(arg user_id)"/>
+    <param if="$(eval skill_level != '')" name="skill_level" type="str" value="$(arg skill_level)"/>
+    <param if="$(eval case_type != '')" name="case_type" type="str" value="$(arg case_type)"/>
+    <param if="$(eval task != '')" name="task" type="str" value="$(arg task)"/>
+    <param if="$(eval codec != '')" name="codec" type="str" value="$(arg codec)"/>
+  </node>
+</launch>

@@ -1,9 +1,10 @@
 """Helpers every stage shares: the output layout under <clip>/preprocess/, the completion marker,
-image I/O and a per-process cache for things a worker builds once (rectification maps, models)."""
+image I/O and a per-worker-thread cache for things a worker builds once (rectification maps, models)."""
 from __future__ import annotations
 
 import json
 import pathlib
+import threading
 from typing import Any, Callable, Dict
 
 import cv2
@@ -16,7 +17,9 @@ PREPROCESS_FOLDER = "preprocess"
 #: Written last by a stage that finished; readers trust a stage folder only when it holds this file.
 COMPLETE_MARKER = ".complete.json"
 
-_process_cache: Dict[Any, Any] = {}
+#: Per thread, not just per process: OpenCV matchers (DIS, SGBM) are not thread-safe, and a dask
+#: worker runs several tasks at once in threads of one process.
+_thread_cache = threading.local()
 
 
 def stage_dir(clip_path, stage: str) -> pathlib.Path:
@@ -78,10 +81,11 @@ def to_gray(image: np.ndarray) -> np.ndarray:
 
 
 def cached(key: Any, build: Callable[[], Any]) -> Any:
-    """Build once per process: a pool worker reuses maps and models over all of its frames."""
-    if key not in _process_cache:
-        _process_cache[key] = build()
-    return _process_cache[key]
+    """Build once per worker thread: a worker reuses maps and models over all of its frames."""
+    store: Dict[Any, Any] = _thread_cache.__dict__.setdefault("store", {})
+    if key not in store:
+        store[key] = build()
+    return store[key]
 
 
 def write_summary(folder: pathlib.Path, name: str, summary: Dict[str, Any]) -> None:

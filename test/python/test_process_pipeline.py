@@ -67,6 +67,15 @@ def test_depth_runs_its_prerequisite_rectify_first(tmp_path):
     assert read_marker(clip, "flow") is None
 
 
+def test_redoing_rectify_makes_depth_stale(tmp_path):
+    clip = make_clip(tmp_path, frames=2)
+    assert run([clip, "--stages", "depth", "--workers", "1"]) == 0
+    assert run([clip, "--stages", "rectify", "--force", "--workers", "1"]) == 0
+    assert read_marker(clip, "rectify") is not None and read_marker(clip, "depth") is None
+    assert run([clip, "--stages", "depth", "--workers", "1"]) == 0  # redone without --force
+    assert read_marker(clip, "depth") is not None
+
+
 def test_missing_hand_eye_file_is_a_one_line_error_without_traceback(tmp_path):
     clip = make_clip(tmp_path, frames=2, hand_eye_arms=("PSM1",))
     env = dict(os.environ, PYTHONPATH=str(REPO / "src"))

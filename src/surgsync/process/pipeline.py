@@ -21,7 +21,7 @@ from tqdm import tqdm
 from ..clip import RawClip, schema
 from ..clip.errors import ClipError
 from . import depth, flow, quality, rectify, reproject
-from .common import read_marker, stage_dir, write_marker
+from .common import COMPLETE_MARKER, read_marker, stage_dir, write_marker
 from .config import load_config
 from .errors import ConfigError, StageInputError
 from .executor import run_tasks
@@ -101,8 +101,21 @@ def process_clip(clip_path, config: Dict[str, Any], stages: Sequence[str], force
                               "process it once the recorder has finished")
     if not clip.indices:
         raise StageInputError("has no frames (time_syn/ and image/left/ are empty)")
-    return {name: run_stage(clip, name, config, force=force, scheduler=scheduler)
-            for name in stages_to_run(clip.path, stages)}
+    outcomes = {}
+    for name in stages_to_run(clip.path, stages):
+        outcomes[name] = run_stage(clip, name, config, force=force, scheduler=scheduler)
+        if not outcomes[name]["skipped"]:
+            invalidate_dependents(clip.path, name)
+    return outcomes
+
+
+def invalidate_dependents(clip_path: pathlib.Path, name: str) -> None:
+    """Drop the markers of finished stages that read ``name``'s output: they are stale now."""
+    for other, module in STAGES.items():
+        marker = stage_dir(clip_path, other) / COMPLETE_MARKER
+        if name in module.PREREQUISITES and marker.exists():
+            marker.unlink()
+            log.info("%s: %s was redone, so %s is out of date and will be redone next time", clip_path, name, other)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -1,6 +1,7 @@
 # sim targets and tests (see docs/architecture.md and docs/simulator.md)
 find_package(yaml-cpp REQUIRED)
 find_package(roslib REQUIRED)
+find_package(topic_tools REQUIRED)
 
 # Pure simulator logic (no ROS): trajectories, kinematics, camera model, renderer, time code,
 # schedules, publish log. The Python mirror (src/surgsync/sim) must reproduce the trajectory
@@ -13,17 +14,20 @@ add_library(surgsync_sim
   src/sim/schedule.cpp
   src/sim/publish_log.cpp
   src/sim/sim_clock.cpp
-  src/sim/tissue_contact.cpp)
+  src/sim/tissue_contact.cpp
+  src/sim/topic_rate.cpp)
 target_compile_options(surgsync_sim PRIVATE -ffp-contract=off)
 target_link_libraries(surgsync_sim ${OpenCV_LIBRARIES} yaml-cpp)
 
 # ROS node classes and the thin mains.
 add_library(surgsync_sim_nodes
   src/sim/param_helpers.cpp
+  src/sim/header_stamp.cpp
   src/sim/dvrk_sim_node.cpp
   src/sim/camera_sim_node.cpp)
-target_include_directories(surgsync_sim_nodes PRIVATE ${roslib_INCLUDE_DIRS})
+target_include_directories(surgsync_sim_nodes PUBLIC ${roslib_INCLUDE_DIRS} ${topic_tools_INCLUDE_DIRS})
 target_link_libraries(surgsync_sim_nodes surgsync_sim ${catkin_LIBRARIES} ${roslib_LIBRARIES}
+  ${topic_tools_LIBRARIES}
   Threads::Threads)
 add_dependencies(surgsync_sim_nodes ${catkin_EXPORTED_TARGETS})
 
@@ -31,18 +35,20 @@ add_executable(dvrk_sim nodes/dvrk_sim.cpp)
 target_link_libraries(dvrk_sim surgsync_sim_nodes)
 add_executable(camera_sim nodes/camera_sim.cpp)
 target_link_libraries(camera_sim surgsync_sim_nodes)
+add_executable(topic_rates nodes/topic_rates.cpp)
+target_link_libraries(topic_rates surgsync_sim_nodes)
 # Prints the C++ trajectory at given times; the pytest cross-language check compares Python to it.
 add_executable(sim_trajectory_dump test/tools/sim_trajectory_dump.cpp)
 target_link_libraries(sim_trajectory_dump surgsync_sim)
 
-install(TARGETS surgsync_sim surgsync_sim_nodes dvrk_sim camera_sim sim_trajectory_dump
+install(TARGETS surgsync_sim surgsync_sim_nodes dvrk_sim camera_sim topic_rates sim_trajectory_dump
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 if(CATKIN_ENABLE_TESTING)
   # Unit tests of the pure library (no master).
-  foreach(sim_test trajectory time_code renderer schedule)
+  foreach(sim_test trajectory time_code renderer schedule topic_rate)
     catkin_add_gtest(test_sim_${sim_test} test/gtest/test_sim_${sim_test}.cpp)
     if(TARGET test_sim_${sim_test})
       target_link_libraries(test_sim_${sim_test} surgsync_sim ${GTEST_MAIN_LIBRARIES})
@@ -50,4 +56,12 @@ if(CATKIN_ENABLE_TESTING)
         SURGSYNC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
     endif()
   endforeach()
+
+  # Integration tests with the real nodes on a master (rostest): topic names/types/rates, and the
+  # ground truth of published frames and samples, which no unit test can see.
+  find_package(rostest REQUIRED)
+  add_rostest_gtest(sim_topics_checks test/rostest/sim_topics.test test/rostest/sim_topics_checks.cpp)
+  target_link_libraries(sim_topics_checks surgsync_sim_nodes ${GTEST_LIBRARIES})
+  add_rostest(test/rostest/sim_ground_truth.test)
+  add_rostest(test/rostest/sim_faults.test)
 endif()

@@ -45,3 +45,9 @@ camera_sim:
   side_latency_ms: 30.0
   side_jitter_ms: 1.0
   side_camera_info_url: package://surgsync/config/calibration/side.yaml
+
+topic_rates:                    # nodes/topic_rates (demo and benchmarks), rosrun-style ~params
+  duration_s: 5.0               # measuring window
+  settle_s: 1.0                 # time to discover and connect to the topics before measuring
+  topics: ""                    # space-separated topics; "" = every advertised topic but /rosout*
+  json: ""                      # write the measured rates as JSON here; "" = print only

@@ -163,11 +163,13 @@ void CameraSimNode::streamLoop(CameraStream& stream, int stream_index) {
   std::vector<size_t> order(stream.views.size());
   while (ros::ok()) {
     const int64_t t_c_ns = schedule.captureTimeNs(k);
+    const int64_t render_start_ns = nowNs();
     for (auto& view : stream.views) {
       cv::Mat frame(view->renderer->camera().height_px, view->renderer->camera().width_px,
                     CV_8UC3, view->image.data.data());
       view->renderer->render(t_c_ns, frame);
     }
+    stream.render_ns += nowNs() - render_start_ns;
     std::iota(order.begin(), order.end(), 0);
     auto stamp_of = [&](size_t v) { return schedule.stampNs(k, stream_index * 8 + int(v)); };
     std::sort(order.begin(), order.end(), [&](size_t a, size_t b) { return stamp_of(a) < stamp_of(b); });
@@ -177,9 +179,11 @@ void CameraSimNode::streamLoop(CameraStream& stream, int stream_index) {
       sleepUntilNs(stamp_ns);  // returns at once when already late
       view.image.header.stamp = rosTimeFromNs(stamp_ns);
       view.info.header.stamp = view.image.header.stamp;
-      if (publish_log_) publish_log_->record(view.log_id, stamp_ns, t_c_ns, nowNs());
+      const int64_t publish_start_ns = nowNs();
+      if (publish_log_) publish_log_->record(view.log_id, stamp_ns, t_c_ns, publish_start_ns);
       view.image_pub.publish(view.image);
       view.info_pub.publish(view.info);
+      stream.publish_ns += nowNs() - publish_start_ns;
       ++view.published;
     }
     ++stream.frames;
@@ -211,7 +215,18 @@ void CameraSimNode::logRates(const ros::WallTimerEvent&) {
       line += text;
       last_counts_[i++] = count;
     }
-    line += std::to_string(stream->dropped.load()) + " " + stream->name + " frames dropped; ";
+    const size_t s = &stream - &streams_[0];
+    if (last_stream_totals_.size() <= s) last_stream_totals_.push_back({0, 0, 0});
+    std::array<int64_t, 3>& last = last_stream_totals_[s];
+    const std::array<int64_t, 3> now_totals{stream->frames.load(), stream->render_ns.load(),
+                                            stream->publish_ns.load()};
+    const double frames = std::max<int64_t>(1, now_totals[0] - last[0]);
+    char text[160];
+    std::snprintf(text, sizeof(text), "%lld %s frames dropped (render %.2f ms, publish %.2f ms per frame); ",
+                  static_cast<long long>(stream->dropped.load()), stream->name.c_str(),
+                  (now_totals[1] - last[1]) * 1e-6 / frames, (now_totals[2] - last[2]) * 1e-6 / frames);
+    line += text;
+    last = now_totals;
   }
   ROS_INFO("camera_sim: %s", line.c_str());
   if (publish_log_) publish_log_->flush();

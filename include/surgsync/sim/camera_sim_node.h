@@ -48,6 +48,8 @@ class CameraSimNode {
     std::vector<std::unique_ptr<CameraView>> views;
     std::atomic<int64_t> dropped{0};
     std::atomic<int64_t> frames{0};
+    std::atomic<int64_t> render_ns{0};   // time spent rendering, for the rate log
+    std::atomic<int64_t> publish_ns{0};  // time spent in publish() (serialization)
   };
 
   bool addStream(const std::string& stream_name, const std::string& ns,
@@ -67,6 +69,7 @@ class CameraSimNode {
   ros::WallTimer rate_timer_;
   ros::WallTime last_rate_log_;
   std::vector<int64_t> last_counts_;
+  std::vector<std::array<int64_t, 3>> last_stream_totals_;  // frames, render_ns, publish_ns
 };
 
 }  // namespace sim

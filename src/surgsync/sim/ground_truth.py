@@ -26,6 +26,9 @@ TIME_CODE_CELLS = len(TIME_CODE_SYNC) + TIME_CODE_DATA_CELLS + TIME_CODE_CRC_CEL
 STRIPE_HEIGHT_DIVISOR = 48
 MIN_STRIPE_HEIGHT_PX = 8
 DEFAULT_TISSUE_DEPTH_M = 0.104  # config/sim.yaml dvrk_sim/tissue_depth_m
+# Colours of the tool-tip discs camera_sim draws (BGR; src/sim/scene_renderer.cpp). The tissue
+# texture never produces these exact values, so an exact-colour mask finds a disc.
+TIP_MARKER_COLOURS_BGR = {"PSM1": (255, 255, 0), "PSM2": (0, 255, 0), "PSM3": (255, 0, 255)}
 
 
 class TimeCodeError(ValueError):

@@ -1,0 +1,41 @@
+"""The README's contact section documents every parameter of the contact bridge and camera node
+with the default that config/*.yaml really has, and every launch arg of the camera launch files."""
+import pathlib
+import re
+import xml.etree.ElementTree as ET
+
+import pytest
+import yaml
+
+from surgsync import params
+
+REPO = pathlib.Path(__file__).resolve().parents[2]
+README = (REPO / "README.md").read_text()
+SECTION = README[README.index("<!-- section:contact -->"):README.index("<!-- /section:contact -->")]
+
+
+def table_rows(section):
+    """First cell -> second cell of every markdown table row (cells with `code` unwrapped)."""
+    rows = {}
+    for line in section.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if line.lstrip().startswith("|") and len(cells) >= 2:
+            rows[cells[0]] = cells[1]
+    return rows
+
+
+@pytest.mark.parametrize("config", ["contact_bridge.yaml", "camera_node.yaml"])
+def test_every_parameter_with_its_default(config):
+    rows = table_rows(SECTION)
+    for name, default in params.load_defaults(REPO / "config" / config).items():
+        cell = rows.get(f"`{name}`")
+        assert cell is not None, f"README contact section lacks parameter {name} of {config}"
+        assert yaml.safe_load(cell.strip("`")) == default, f"{name}: README says {cell}, {config} has {default!r}"
+
+
+def test_every_camera_launch_arg_is_documented():
+    documented = set(re.findall(r"`([a-z_]+)`", SECTION))
+    for launch in ("endoscope.launch", "side_usb.launch"):
+        root = ET.parse(REPO / "launch/camera" / launch).getroot()
+        missing = [a.get("name") for a in root.iter("arg") if a.get("name") not in documented]
+        assert not missing, f"{launch}: args {missing} not in the README contact section"

@@ -33,6 +33,11 @@
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-tqdm</exec_depend>
   <exec_depend>python3-pyqt5</exec_depend>
+  <!-- contact bridge serial source, camera node (GStreamer) -->
+  <exec_depend>python3-serial</exec_depend>
+  <exec_depend>python3-gi</exec_depend>
+  <exec_depend>gstreamer1.0-plugins-base</exec_depend>
+  <exec_depend>gstreamer1.0-plugins-good</exec_depend>
 
   <test_depend>rostest</test_depend>
   <test_depend>gtest</test_depend>

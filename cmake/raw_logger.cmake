@@ -32,3 +32,12 @@ target_link_libraries(raw_logger surgsync_raw_logger)
 install(TARGETS raw_logger surgsync_offline surgsync_raw_logger
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
+
+if(CATKIN_ENABLE_TESTING)
+  find_package(rostest REQUIRED)
+  # rostest, not pytest: the logger must run against the simulator's real topics (and be killed).
+  file(GLOB SURGSYNC_OFFLINE_ROSTESTS RELATIVE ${PROJECT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/test/rostest/offline_*.test)
+  foreach(rostest_file ${SURGSYNC_OFFLINE_ROSTESTS})
+    add_rostest(${rostest_file} DEPENDENCIES raw_logger)
+  endforeach()
+endif()

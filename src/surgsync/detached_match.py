@@ -143,7 +143,12 @@ def plan_match(recording: RawRecording, options: MatchOptions) -> MatchPlan:
             raise MatchError("the left camera has fewer than 2 frames: pass --fps explicitly")
         fps = 1e9 / period_ns
     grid = matching.uniform_timeline(window[0], window[1], fps)
-    left_frames = matching.closest_indices(left.stamps_ns, grid) if len(grid) else np.zeros(0, dtype=np.int64)
+    # Only left frames inside the window: every other stream then has samples on both sides.
+    first_in = int(np.searchsorted(left.stamps_ns, window[0], side="left"))
+    last_in = int(np.searchsorted(left.stamps_ns, window[1], side="right"))
+    if last_in <= first_in or not len(grid):
+        raise MatchError("no left frame lies inside the overlap of all streams: nothing to match")
+    left_frames = first_in + matching.closest_indices(left.stamps_ns[first_in:last_in], grid)
     frames: List[FramePlan] = []
     previous_left = -1
     skipped = 0

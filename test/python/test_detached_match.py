@@ -106,7 +106,8 @@ def test_default_fps_is_the_left_rate_and_lower_fps_subsamples(tmp_path):
     raw = factory.make_raw_log(tmp_path)
     result, _ = _run(raw, tmp_path)
     assert result.report["fps"] == pytest.approx(30.0, rel=1e-6)
-    assert result.frames == 29  # the side camera (15 Hz) starts 5 ms later and ends earlier
+    # Window = the side camera (15 Hz: 5 ms .. 938 ms): left frames 1..28 (33 ms .. 933 ms).
+    assert result.frames == 28
     slower, _ = _run(raw, tmp_path / "slow", fps=10.0)
     assert 9 <= slower.frames <= 10
 

@@ -161,15 +161,20 @@ class AnnotationStore:
         self.document.editable[kind] = True
 
     # --- saving ----------------------------------------------------------------------------------
+    def _differs(self, label_file: LabelFile) -> bool:
+        # List comparison runs in C: cheap enough to call after every edit on a 10,000-frame clip.
+        return any(self.document.values(t) != self._on_disk[t.name] for t in label_file.tracks)
+
     def changed_frames(self, label_file: LabelFile) -> List[int]:
-        names = [t.name for t in label_file.tracks]
+        if not self._differs(label_file):
+            return []
         current = [self.document.values(t) for t in label_file.tracks]
-        disk = [self._on_disk[n] for n in names]
+        disk = [self._on_disk[t.name] for t in label_file.tracks]
         return [i for i in range(self.document.frame_count) if any(c[i] != d[i] for c, d in zip(current, disk))]
 
     @property
     def has_unsaved_changes(self) -> bool:
-        return (any(self.document.is_editable(f.kind) and self.changed_frames(f) for f in LABEL_FILES)
+        return (any(self.document.is_editable(f.kind) and self._differs(f) for f in LABEL_FILES)
                 or (self.document.is_editable(META_KIND) and self.document.meta != self._meta_on_disk))
 
     def save(self) -> Dict[str, int]:

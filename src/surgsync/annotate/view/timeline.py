@@ -191,26 +191,21 @@ class TimelineWidget(QtWidgets.QWidget):
             painter.drawText(band, QtCore.Qt.AlignCenter, "could not be read (read-only)")
 
     def _paint_jaw(self, painter: QtGui.QPainter, arm: str, band: QtCore.QRectF, first: int, last: int) -> None:
+        """One sample per pixel column, as polylines broken where frames have no jaw value."""
         values = self.jaw_series[arm][first:last + 1]
-        finite = values[np.isfinite(values)]
-        if finite.size == 0:
+        finite = np.isfinite(values)
+        if not finite.any():
             return
-        columns = max(1, int(band.width()))
-        picks = np.linspace(0, len(values) - 1, num=min(columns, len(values))).astype(int)
-        low, high = min(0.0, float(finite.min())), max(1e-3, float(finite.max()))
-        path = QtGui.QPainterPath()
-        pen_down = False
-        for pick in picks:
-            value = values[pick]
-            if not math.isfinite(value):
-                pen_down = False
-                continue
-            point = QtCore.QPointF(self.x_of(first + pick + 0.5),
-                                   band.bottom() - (value - low) / (high - low) * band.height())
-            path.lineTo(point) if pen_down else path.moveTo(point)
-            pen_down = True
-        painter.setPen(QtGui.QPen(QtGui.QColor("#1f5fa0"), 1.2))
-        painter.drawPath(path)
+        picks = np.unique(np.linspace(0, len(values) - 1, num=min(max(1, int(band.width())), len(values))).astype(int))
+        low, high = min(0.0, float(values[finite].min())), max(1e-3, float(values[finite].max()))
+        xs = HEADER_WIDTH_PX + (picks + 0.5) / self.visible_frames * self._plot_width()
+        ys = band.bottom() - (values[picks] - low) / (high - low) * band.height()
+        painter.setPen(QtGui.QPen(QtGui.QColor("#1f5fa0"), 0))   # width 0: the raster engine's fast line
+        valid = np.isfinite(ys)
+        # split into runs of consecutive valid picks
+        edges = np.flatnonzero(np.diff(np.concatenate(([0], valid.astype(np.int8), [0]))))
+        for begin, end in zip(edges[::2], edges[1::2]):
+            painter.drawPolyline(QtGui.QPolygonF([QtCore.QPointF(x, y) for x, y in zip(xs[begin:end], ys[begin:end])]))
 
     def _paint_meta_ranges(self, painter: QtGui.QPainter, band: QtCore.QRectF) -> None:
         half = band.height() / 2

@@ -29,6 +29,7 @@ NS_PER_MS = 1_000_000
 #: The recorder's own report at the clip root (drops, queue overflows); optional.
 RECORDING_REPORT_FILES = ("recording_report.json", "meta/recording_report.json")
 REPORT_FOLDER = "sync_report"
+FREQUENCY_WINDOW_NS = 1_000_000_000
 #: The SurgSync paper's recorder comparison (shared/reference/paper-figures.md).
 PAPER_FIGURES = {
     "online": {"latency_mean_ms": 6.36, "latency_std_ms": 4.72, "latency_median_ms": 5.58,
@@ -133,31 +134,49 @@ def latency_summary(offsets_ns: Sequence[int]) -> Dict[str, float]:
             "max_ms": float(values_ms.max())}
 
 
-def frequency_summary(left_ns: np.ndarray) -> Dict[str, float]:
-    """Recording frequency from the left stamps: per-interval rate mean/std and frames per second overall."""
-    intervals_s = ns_to_s(np.diff(np.sort(left_ns)))
-    intervals_s = intervals_s[intervals_s > 0]
-    if intervals_s.size == 0:
-        return {"frames": int(left_ns.size)}
-    rates_hz = 1.0 / intervals_s
-    median_s = float(np.median(intervals_s))
-    return {"frames": int(left_ns.size), "mean_hz": float(rates_hz.mean()), "std_hz": float(rates_hz.std()),
-            "overall_hz": float(intervals_s.size / intervals_s.sum()),
-            # a frame interval much longer than usual is where the recorder skipped reference frames
-            "long_intervals": int(np.sum(intervals_s > 1.5 * median_s))}
+def frequency_summary(left_ns: np.ndarray) -> Dict[str, Any]:
+    """Recording frequency from the left stamps: frames per one-second window from the first frame
+    (complete windows only; the recorders' reports count the same way), the overall frames per
+    second, and how many frame intervals are much longer than usual."""
+    stamps = np.sort(np.asarray(left_ns, dtype=np.int64))
+    duration_ns = int(stamps[-1] - stamps[0]) if stamps.size else 0
+    windows = duration_ns // FREQUENCY_WINDOW_NS
+    window_of = (stamps - stamps[0]) // FREQUENCY_WINDOW_NS if stamps.size else stamps
+    counts = np.bincount(window_of[window_of < windows], minlength=windows) if windows else np.zeros(0, int)
+    intervals_ns = np.diff(stamps)
+    summary: Dict[str, Any] = {"frames": int(stamps.size), "window_counts": [int(c) for c in counts],
+                               "mean_hz": float(counts.mean()) if counts.size else None,
+                               "std_hz": float(counts.std()) if counts.size else None,
+                               "overall_hz": float(intervals_ns.size / ns_to_s(duration_ns)) if duration_ns else None}
+    if intervals_ns.size:
+        # an interval much longer than usual is where the recorder skipped reference frames
+        summary["long_intervals"] = int(np.sum(intervals_ns > 1.5 * np.median(intervals_ns)))
+    return summary
 
 
-def drop_counts(report: Any, where: str = "") -> Dict[str, float]:
-    """Every numeric entry of a recording report whose key names drops or misses, by its key path."""
+def _numeric_leaves(obj: Any, where: str) -> Dict[str, float]:
+    if isinstance(obj, (int, float)) and not isinstance(obj, bool):
+        return {where: obj}
+    found: Dict[str, float] = {}
+    if isinstance(obj, dict):
+        for key, value in obj.items():
+            found.update(_numeric_leaves(value, f"{where}.{key}" if where else str(key)))
+    return found
+
+
+def drop_counts(report: Any) -> Dict[str, float]:
+    """Drop counters of a recording report by key path: every number under its ``drops`` block,
+    and elsewhere every number whose key names drops or overflows."""
     found: Dict[str, float] = {}
     if isinstance(report, dict):
         for key, value in report.items():
-            path = f"{where}.{key}" if where else str(key)
-            if isinstance(value, (int, float)) and not isinstance(value, bool) and \
-                    any(word in str(key).lower() for word in ("drop", "miss", "overflow")):
-                found[path] = value
-            else:
-                found.update(drop_counts(value, path))
+            if key == "drops":
+                found.update(_numeric_leaves(value, key))
+            elif isinstance(value, dict):
+                found.update({f"{key}.{k}": v for k, v in drop_counts(value).items()})
+            elif any(word in str(key).lower() for word in ("drop", "overflow")) and \
+                    isinstance(value, (int, float)) and not isinstance(value, bool):
+                found[str(key)] = value
     return found
 
 
@@ -171,14 +190,16 @@ def report_for(clips: Sequence[ClipStamps]) -> Dict[str, Any]:
         for topic, pairs in clip.truth_error_ns.items():
             truth.setdefault(topic, []).extend(v for _, v in pairs)
     frequency = [frequency_summary(clip.left_ns) for clip in clips]
-    rates = np.concatenate([1.0 / ns_to_s(d[d > 0]) for d in (np.diff(np.sort(c.left_ns)) for c in clips)]
-                           or [np.zeros(0)])
+    counts = np.asarray([c for f in frequency for c in f["window_counts"]], dtype=float)
     result = {
         "clips": len(clips), "frames": int(sum(c.left_ns.size for c in clips)),
         "latency": {"all_topics": latency_summary([v for values in offsets.values() for v in values]),
                     "per_topic": {topic: latency_summary(values) for topic, values in sorted(offsets.items())}},
-        "frequency": {"mean_hz": float(rates.mean()) if rates.size else None,
-                      "std_hz": float(rates.std()) if rates.size else None,
+        "frequency": {"mean_hz": float(counts.mean()) if counts.size else None,
+                      "std_hz": float(counts.std()) if counts.size else None,
+                      "overall_hz": float(sum(f["frames"] - 1 for f in frequency) /
+                                          sum(ns_to_s(np.ptp(c.left_ns)) for c in clips))
+                      if any(np.ptp(c.left_ns) for c in clips) else None,
                       "per_clip": frequency},
         "drops": [drop_counts(c.report) if c.report is not None else None for c in clips],
     }
@@ -201,12 +222,15 @@ def paper_table(reports: Mapping[str, Dict[str, Any]]) -> str:
                                     "latency_std_ms": r["latency"]["all_topics"].get("std_ms"),
                                     "latency_median_ms": r["latency"]["all_topics"].get("median_ms"),
                                     "frequency_mean_hz": r["frequency"]["mean_hz"],
-                                    "frequency_std_hz": r["frequency"]["std_hz"]})
+                                    "frequency_std_hz": r["frequency"]["std_hz"],
+                                    "overall_hz": r["frequency"]["overall_hz"]})
                for variant, r in reports.items()]
     columns += [(f"paper {variant}-matching", figures) for variant, figures in PAPER_FIGURES.items()]
     rows = [("time latency mean ± std (ms)", lambda c: _fmt(c["latency_mean_ms"], c["latency_std_ms"])),
             ("time latency median (ms)", lambda c: _fmt(c["latency_median_ms"])),
-            ("recording frequency (Hz)", lambda c: _fmt(c["frequency_mean_hz"], c["frequency_std_hz"]))]
+            # frames per complete one-second window, mean ± std (the paper's offline figure has no spread)
+            ("recording frequency (Hz)", lambda c: _fmt(c["frequency_mean_hz"], c["frequency_std_hz"])),
+            ("frames / duration (Hz)", lambda c: _fmt(c.get("overall_hz")))]
     header = ["attribute"] + [name for name, _ in columns]
     lines = [header] + [[label] + [cell(c) for _, c in columns] for label, cell in rows]
     widths = [max(len(line[k]) for line in lines) for k in range(len(header))]
@@ -294,10 +318,12 @@ def build_report(target, out_dir=None, plots: bool = True) -> Tuple[Dict[str, An
         if "ground_truth_error" in report:
             sections.append(f"{variant}: ground-truth synchronization error (simulator time code)\n"
                             + topic_table(report, "ground_truth_error"))
-        drops = [d for d in report["drops"] if d]
-        if drops:
-            sections.append(f"{variant}: drops from the recording report\n"
-                            + "\n".join(f"  {k}: {v}" for d in drops for k, v in d.items()))
+        counters = [d for d in report["drops"] if d is not None]
+        if counters:
+            nonzero = [f"  {k}: {v}" for d in counters for k, v in d.items() if v]
+            total = sum(len(d) for d in counters)
+            sections.append(f"{variant}: drops from {len(counters)} recording report(s): "
+                            + ("\n" + "\n".join(nonzero) if nonzero else f"none ({total} counters, all zero)"))
     text = "\n\n".join(sections)
     written = plot_latencies(clips_by_variant, out_dir) if plots else []
     atomic_write_bytes(out_dir / "sync_report.json",

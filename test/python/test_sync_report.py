@@ -19,24 +19,27 @@ def test_latency_summary_is_of_absolute_offsets_in_ms():
     assert sync_report.latency_summary([]) == {"count": 0}
 
 
-def test_frequency_from_left_stamps():
-    summary = sync_report.frequency_summary(np.array([0, 100_000_000, 300_000_000, 400_000_000, 1_000_000_000]))
-    # intervals 0.1, 0.2, 0.1, 0.6 s: rates 10, 5, 10, 1.667 Hz
-    rates = [10, 5, 10, 1 / 0.6]
-    assert summary["mean_hz"] == pytest.approx(np.mean(rates)) and summary["std_hz"] == pytest.approx(np.std(rates))
-    assert summary["overall_hz"] == pytest.approx(4.0) and summary["long_intervals"] == 1
+def test_frequency_counts_frames_per_complete_second():
+    seconds = [0.0, 0.1, 0.3, 0.4, 1.0, 1.5, 2.2]
+    summary = sync_report.frequency_summary(np.array([int(t * 1e9) for t in seconds]))
+    assert summary["window_counts"] == [4, 2]  # [0, 1) s and [1, 2) s; [2, 2.2] is incomplete
+    assert summary["mean_hz"] == pytest.approx(3.0) and summary["std_hz"] == pytest.approx(1.0)
+    assert summary["overall_hz"] == pytest.approx(6 / 2.2)
+    assert summary["long_intervals"] == 2  # 0.6 and 0.7 s against a median interval of 0.35 s
+    assert sync_report.frequency_summary(np.array([0, 100_000_000]))["mean_hz"] is None  # under a second
 
 
-def test_drop_counts_finds_drop_and_miss_entries_at_any_depth():
-    report = {"frames_written": 10, "dropped": 2, "streams": {"left": {"queue_overflows": 1, "rate_hz": 30},
-                                                              "PSM1": {"misses": 3}}, "label": "dropped"}
-    assert sync_report.drop_counts(report) == {"dropped": 2, "streams.left.queue_overflows": 1,
-                                               "streams.PSM1.misses": 3}
+def test_drop_counts_takes_the_drops_block_and_drop_keys_elsewhere():
+    report = {"frames": 10, "drops": {"queue_overflow": 2, "match_by_stream": {"right": {"missing": 1}}},
+              "optional_absent": {"PSM1/contact": {"missing": 18}}, "writer": {"frames_dropped": 3},
+              "label": "dropped"}
+    assert sync_report.drop_counts(report) == {"drops.queue_overflow": 2, "drops.match_by_stream.right.missing": 1,
+                                               "writer.frames_dropped": 3}
 
 
 def test_clip_report_has_every_topic_the_paper_table_and_plots(tmp_path, capsys):
-    clip = factory.make_clip(tmp_path, frames=4, side=True, period_ns=[33_000_000, 34_000_000, 33_000_000])
-    (clip / "recording_report.json").write_text(json.dumps({"reference_frames_dropped": 5}))
+    clip = factory.make_clip(tmp_path, frames=5, side=True, period_ns=[300_000_000, 400_000_000, 400_000_000, 500_000_000])
+    (clip / "recording_report.json").write_text(json.dumps({"drops": {"reference_evicted": 5, "queue_overflow": 0}}))
     assert sync_report.main([str(clip)]) == 0
     out = clip / "preprocess/sync_report"
     report = json.loads((out / "sync_report.json").read_text())["variants"]["online"]
@@ -44,20 +47,21 @@ def test_clip_report_has_every_topic_the_paper_table_and_plots(tmp_path, capsys)
     assert per_topic["PSM2/setpoint_cp"]["mean_ms"] == pytest.approx(0.7)
     assert per_topic["ECM/measured_js"]["max_ms"] == pytest.approx(0.2)
     assert per_topic["image_side"]["median_ms"] == pytest.approx(5.0)
-    assert "ECM/jaw_measured_js" not in per_topic and per_topic["image_right"]["count"] == 4
+    assert "ECM/jaw_measured_js" not in per_topic and per_topic["image_right"]["count"] == 5
     expected_all = [0.001, 5.0] + [abs(v) / 1e6 for v in factory.KINEMATIC_OFFSET_NS.values()] * 2 + \
         [abs(v) / 1e6 for k, v in factory.KINEMATIC_OFFSET_NS.items() if not k.startswith("jaw")]
     assert report["latency"]["all_topics"]["mean_ms"] == pytest.approx(np.mean(expected_all))
-    rates = [1e9 / p for p in (33_000_000, 34_000_000, 33_000_000)]
-    assert report["frequency"]["mean_hz"] == pytest.approx(np.mean(rates))
-    assert report["drops"] == [{"reference_frames_dropped": 5}]
+    # stamps 0, 0.3, 0.7, 1.1, 1.6 s: one complete second, [0, 1) s, holding 3 frames
+    assert report["frequency"]["per_clip"][0]["window_counts"] == [3]
+    assert report["frequency"]["mean_hz"] == pytest.approx(3.0) and report["frequency"]["overall_hz"] == pytest.approx(4 / 1.6)
+    assert report["drops"] == [{"drops.reference_evicted": 5, "drops.queue_overflow": 0}]
     assert "ground_truth_error" not in report  # the factory's images carry no simulator time code
     for name in ("latency_histogram.png", "latency_over_time.png"):
         data = (out / name).read_bytes()
         assert data.startswith(PNG_SIGNATURE) and len(data) > 5000
     printed = capsys.readouterr().out
     assert "6.36 ± 4.72" in printed and "1.35 ± 0.81" in printed and "this online" in printed
-    assert "reference_frames_dropped: 5" in printed and str(out) in printed
+    assert "drops.reference_evicted: 5" in printed and "queue_overflow" not in printed and str(out) in printed
 
 
 def test_data_root_pools_clips_per_variant(tmp_path):

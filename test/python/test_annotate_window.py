@@ -34,8 +34,8 @@ def app():
 def open_window(app):
     windows = []
 
-    def opener(clip):
-        settings = parse_settings([str(clip), "--autosave-interval-s", "0", "--prefetch-threads", "1"])
+    def opener(clip, *options):
+        settings = parse_settings([str(clip), "--autosave-interval-s", "0", "--prefetch-threads", "1", *options])
         window = AnnotationWindow(AnnotationStore.load(clip, VOCABULARY), settings)
         window.show()
         QtWidgets.QApplication.setActiveWindow(window)
@@ -243,3 +243,25 @@ def test_clearing_a_phase_with_the_picker_clears_its_steps(tmp_path, open_window
     assert window.document.values(STEP_TRACK) == ["42", "42", None, None, "42", "42"]
     press(window, Qt.Key_Z, Qt.ControlModifier)
     assert window.document.values(STEP_TRACK) == ["42"] * 6
+
+
+def test_escape_cancels_the_picker_and_keeps_the_selection(tmp_path, open_window):
+    window = open_window(write_clip(tmp_path, frames=8))
+    select(window, 1, 6)
+    press(window, Qt.Key_P)
+    type_text(window, "2")
+    press(window, Qt.Key_Escape)
+    assert not window.picker.isVisible() and window.span() == (1, 6)
+    assert window.document.values(window.timeline.rows[2].track) == [None] * 8
+    press(window, Qt.Key_Escape)
+    assert window.span() == (window.cursor, window.cursor) and window.mark_start is None
+
+
+def test_offline_clip_with_every_camera_side_by_side(tmp_path, open_window):
+    from annotate_clips import HEIGHT, WIDTH
+    window = open_window(write_clip(tmp_path, frames=4, dataset="offline_sim"), "--all-cameras", "true")
+    assert window.streams == ["left", "right"] and window.wait_for_frame()
+    assert window.frame_view._array.shape == (HEIGHT, 2 * WIDTH, 3)
+    press(window, Qt.Key_V)
+    assert window.streams == ["left"] and window.wait_for_frame()
+    assert window.frame_view._array.shape == (HEIGHT, WIDTH, 3)

@@ -12,7 +12,7 @@ from typing import Any, Callable, Dict, List, Mapping, Optional, Sequence, Set, 
 
 from surgsync.clip import schema
 
-from .labels import (ARMS, CONTACT, CONTACT_TRACKS, GESTURE, GESTURE_TRACKS, META_KIND, PHASE,
+from .labels import (ARMS, CONTACT, CONTACT_TRACKS, GESTURE_TRACKS, META_KIND, PHASE,
                      PHASE_TRACK, STEP, STEP_TRACK, TRACKS_BY_NAME, Track, file_of_track)
 from .vocabulary import Vocabulary
 

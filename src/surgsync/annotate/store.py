@@ -10,9 +10,8 @@ from __future__ import annotations
 
 import dataclasses
 import os
-import pathlib
 import shutil
-from typing import Any, Dict, List, Mapping, Optional, Tuple
+from typing import Any, Dict, List, Tuple
 
 from surgsync.clip import RawClip, schema
 from surgsync.clip.errors import ClipError, ClipFormatError

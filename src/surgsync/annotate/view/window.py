@@ -390,10 +390,12 @@ class AnnotationWindow(QtWidgets.QMainWindow):
         self._extend(-1)
 
     def clear_selection(self) -> None:
-        if self.help.isVisible():   # Esc closes the help first
-            self.help.hide()
-            self._return_focus()
-            return
+        for overlay in (self.picker, self.help):   # Esc closes an open overlay first
+            if overlay.isVisible():
+                overlay.hide()
+                self._pending_track = None
+                self._return_focus()
+                return
         self.mark_start = self.mark_end = None
         self._refresh_selection()
         self._refresh_cursor_info()

@@ -15,6 +15,11 @@ if(CATKIN_ENABLE_TESTING)
   # rostest, not pytest: these check the real nodes' topics, latching and exit codes on a master.
   file(GLOB SURGSYNC_CONTACT_ROSTESTS RELATIVE ${PROJECT_SOURCE_DIR}
     ${PROJECT_SOURCE_DIR}/test/rostest/contact_*.test ${PROJECT_SOURCE_DIR}/test/rostest/camera_*.test)
+  # contact_sim.test runs the simulator's nodes: only when the sim component is built.
+  list(REMOVE_ITEM SURGSYNC_CONTACT_ROSTESTS test/rostest/contact_sim.test)
+  if("sim" IN_LIST SURGSYNC_COMPONENTS)
+    list(APPEND SURGSYNC_CONTACT_ROSTESTS test/rostest/contact_sim.test)
+  endif()
   foreach(rostest_file ${SURGSYNC_CONTACT_ROSTESTS})
     add_rostest(${rostest_file})
   endforeach()

@@ -104,6 +104,28 @@ def test_config_file_overrides_only_the_keys_it_names(tmp_path):
     assert merged["reproject"]["arms"] == load_config()["reproject"]["arms"]
 
 
+@pytest.mark.parametrize("override, message", [
+    ({"workers": 0}, "'workers' must be an integer >= 1"),
+    ({"max_tasks_per_worker": -1}, "'max_tasks_per_worker' must be an integer >= 1"),
+    ({"reproject": {"sigma_px": "wide"}}, "bad value in the reproject section"),
+])
+def test_bad_config_values_are_one_line_errors(tmp_path, capsys, override, message):
+    clip = make_clip(tmp_path, frames=1)
+    config = tmp_path / "bad.yaml"
+    config.write_text(yaml.safe_dump(override))
+    assert run([clip, "--config", config, "--stages", "reproject"]) in (1, 2)
+    err = capsys.readouterr().err.strip()
+    assert message in err and len(err.splitlines()) == 1
+
+
+def test_corrupt_image_is_a_one_line_error_naming_the_file(tmp_path, capsys):
+    clip = make_clip(tmp_path, frames=2)
+    (clip / "image/left/1.png").write_bytes(b"not a png")
+    assert run([clip, "--stages", "quality", "--workers", "1"]) == 1
+    err = capsys.readouterr().err.strip()
+    assert "image/left/1.png" in err and len(err.splitlines()) == 1
+
+
 def test_unknown_stage_is_rejected(tmp_path, capsys):
     clip = make_clip(tmp_path, frames=1)
     assert run([clip, "--stages", "rectify,sharpen"]) == 2
@@ -117,14 +139,18 @@ def test_clip_still_being_recorded_is_refused(tmp_path, capsys):
     assert "still being recorded" in capsys.readouterr().err
 
 
-def test_all_processes_every_clip_and_reports_the_bad_one(tmp_path, capsys):
+def test_all_processes_every_clip_and_reports_the_bad_one(tmp_path, capsys, caplog):
     good = make_clip(tmp_path, frames=2)
     bad = make_clip(tmp_path, frames=2, dataset="offline_test", hand_eye_arms=())
+    recording = make_clip(tmp_path, frames=1)
+    (recording / ".recording_in_progress").write_text("")
     assert run(["--all", tmp_path, "--stages", "reproject,quality", "--workers", "1"]) == 1
     assert read_marker(good, "reproject") is not None and read_marker(good, "quality") is not None
     assert read_marker(bad, "reproject") is None
     err = capsys.readouterr().err
     assert f"{bad}: no hand-eye file for PSM1" in err and str(good) not in err
+    assert f"{recording}: still being recorded, skipped" in caplog.text
+    assert not (recording / "preprocess").exists()
 
 
 def test_worker_processes_give_the_same_outputs_as_one_process(tmp_path):
@@ -144,3 +170,9 @@ def test_usage_errors(tmp_path):
         pipeline.main([])
     assert exit_info.value.code == 2
     assert run(["--all", tmp_path / "nowhere"]) == 2
+
+
+def test_progress_must_be_a_boolean():
+    from surgsync.process.errors import ConfigError
+    with pytest.raises(ConfigError, match="'progress' must be true or false"):
+        pipeline.check_config(dict(load_config(), progress="yes"))

@@ -18,6 +18,16 @@ _worker_function: Optional[TaskFunction] = None
 _worker_context: Any = None
 
 
+def call_task(function: TaskFunction, context: Any, task: Any) -> Any:
+    """Run one task; an OpenCV failure (a corrupt image, mismatched sizes) becomes one clear line."""
+    import cv2
+    try:
+        return function(context, task)
+    except cv2.error as err:
+        reason = str(err).strip().splitlines()[-1] if str(err).strip() else repr(err)
+        raise ProcessError(f"task {task!r}: OpenCV failed: {reason}") from err
+
+
 def _init_worker(function: TaskFunction, context: Any) -> None:
     # The context (calibration, maps) is sent once per worker, not once per frame.
     global _worker_function, _worker_context
@@ -27,12 +37,12 @@ def _init_worker(function: TaskFunction, context: Any) -> None:
 
 
 def _run_in_worker(task: Any) -> Tuple[Any, Any]:
-    return task, _worker_function(_worker_context, task)
+    return task, call_task(_worker_function, _worker_context, task)
 
 
 def run_serial(function: TaskFunction, context: Any, tasks: Sequence[Any]) -> Iterator[Tuple[Any, Any]]:
     for task in tasks:
-        yield task, function(context, task)
+        yield task, call_task(function, context, task)
 
 
 def run_pool(function: TaskFunction, context: Any, tasks: Sequence[Any], workers: int,
@@ -46,7 +56,7 @@ def run_pool(function: TaskFunction, context: Any, tasks: Sequence[Any], workers
 
 
 def _run_on_cluster_task(function: TaskFunction, context: Any, task: Any) -> Tuple[Any, Any]:
-    return task, function(context, task)
+    return task, call_task(function, context, task)
 
 
 def run_cluster(function: TaskFunction, context: Any, tasks: Sequence[Any], scheduler: Any,

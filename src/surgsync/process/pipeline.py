@@ -73,7 +73,10 @@ def run_stage(clip: RawClip, name: str, config: Dict[str, Any], force: bool = Fa
         log.info("%s: %s already done%s, skipped", clip.path, name, note)
         return dict(marker, skipped=True)
     out_dir = stage_dir(clip.path, name)
-    plan = STAGES[name].plan(clip, section, out_dir)  # checks the inputs before anything is removed
+    try:
+        plan = STAGES[name].plan(clip, section, out_dir)  # checks the inputs before anything is removed
+    except (TypeError, ValueError) as err:  # a config value of the wrong type or shape
+        raise ConfigError(f"bad value in the {name} section of the config: {err}") from err
     if out_dir.exists():
         shutil.rmtree(out_dir)
     out_dir.mkdir(parents=True)
@@ -118,6 +121,15 @@ def invalidate_dependents(clip_path: pathlib.Path, name: str) -> None:
             log.info("%s: %s was redone, so %s is out of date and will be redone next time", clip_path, name, other)
 
 
+def check_config(config: Dict[str, Any]) -> None:
+    """The top-level keys (each stage checks its own section in its plan)."""
+    for key in ("workers", "max_tasks_per_worker"):
+        if not isinstance(config[key], int) or isinstance(config[key], bool) or config[key] < 1:
+            raise ConfigError(f"config key {key!r} must be an integer >= 1, got {config[key]!r}")
+    if not isinstance(config["progress"], bool):
+        raise ConfigError(f"config key 'progress' must be true or false, got {config['progress']!r}")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="process.py", description=__doc__.split("\n\n")[0])
     parser.add_argument("clip", nargs="?", help="clip folder <data_root>/<dataset>/<index>")
@@ -146,10 +158,16 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         if args.quiet:
             overrides["progress"] = False
         config = load_config(args.config, overrides)
+        check_config(config)
         stages = parse_stages(args.stages, config)
         clips = [pathlib.Path(args.clip)] if args.clip else find_clips(args.all)
         if args.all and not clips:
             raise ClipError(f"no clips under {args.all} (expected <data_root>/<online*|offline*>/<index>/)")
+        if args.all:
+            recording = [c for c in clips if (c / schema.IN_PROGRESS_MARKER).exists()]
+            for clip_path in recording:
+                log.warning("%s: still being recorded, skipped", clip_path)
+            clips = [c for c in clips if c not in recording]
     except ClipError as err:
         print(f"process: error: {err}", file=sys.stderr)
         return 2

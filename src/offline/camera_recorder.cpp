@@ -1,6 +1,8 @@
 #include "surgsync/offline/camera_recorder.h"
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <stdexcept>
 
 namespace surgsync {
@@ -16,6 +18,23 @@ const char* frameDropReasonName(FrameDropReason reason) {
       return "encoder_error";
   }
   return "unknown";
+}
+
+uint64_t estimateMissingFrames(const std::vector<int64_t>& stamps_ns) {
+  if (stamps_ns.size() < 3) return 0;
+  std::vector<int64_t> intervals;
+  intervals.reserve(stamps_ns.size() - 1);
+  for (size_t i = 1; i < stamps_ns.size(); ++i) intervals.push_back(stamps_ns[i] - stamps_ns[i - 1]);
+  std::vector<int64_t> sorted = intervals;
+  std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+  const double median_ns = static_cast<double>(sorted[sorted.size() / 2]);
+  if (median_ns <= 0) return 0;
+  uint64_t missing = 0;
+  for (int64_t interval : intervals) {
+    const long long periods = std::llround(static_cast<double>(interval) / median_ns);
+    if (periods > 1) missing += static_cast<uint64_t>(periods - 1);
+  }
+  return missing;
 }
 
 namespace {
@@ -121,6 +140,7 @@ void CameraRecorder::encode(const recorder::ImageFrame& frame) {
     std::lock_guard<std::mutex> lock(mutex_);
     if (stats_.frames_written == 0) stats_.first_stamp_ns = frame.stamp_ns;
     stats_.last_stamp_ns = frame.stamp_ns;
+    written_stamps_ns_.push_back(frame.stamp_ns);
     ++stats_.frames_written;
     stats_.bytes_written = encoder_->bytesWritten();
     stats_.encode_time_ns += steadyNowNs() - started_ns;
@@ -146,6 +166,7 @@ void CameraRecorder::stop() {
   {
     std::lock_guard<std::mutex> lock(mutex_);
     stats_.bytes_written = encoder_->bytesWritten();
+    stats_.frames_missing_upstream = estimateMissingFrames(written_stamps_ns_);
   }
   timetable_.finalize();
   dropped_.finalize();

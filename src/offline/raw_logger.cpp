@@ -8,6 +8,7 @@
 #include <cstring>
 #include <chrono>
 #include <cmath>
+#include <iomanip>
 #include <sstream>
 
 #include "surgsync/offline/json_lines_writer.h"
@@ -426,6 +427,7 @@ nlohmann::json RawLogger::buildReport(const std::string& reason) const {
           {"frames_received", stats.frames_received},
           {"frames_written", stats.frames_written},
           {"frames_dropped", stats.frames_dropped},
+          {"frames_missing_upstream", stats.frames_missing_upstream},
           {"bytes", stats.bytes_written},
           {"width", stats.width},
           {"height", stats.height},
@@ -474,13 +476,15 @@ nlohmann::json RawLogger::stop(const std::string& reason) {
   writeJson(metaPath("recording_report.json"), report);
 
   std::ostringstream text;
+  text << std::fixed << std::setprecision(2);
   text << "raw logger stopped (" << reason << ") after " << report["wall_time_s"].get<double>() << " s: "
        << raw_dir_ << "\n";
   for (const auto& camera : report["cameras"].items()) {
     const auto& c = camera.value();
     text << "  " << camera.key() << ": " << c["frames_written"] << " of " << c["frames_received"]
-         << " frames written, " << c["frames_dropped"] << " dropped, " << c["written_rate_hz"].get<double>()
-         << " Hz, " << c["bytes"] << " bytes, " << c["encode_ms_per_frame"].get<double>() << " ms/frame\n";
+         << " frames written, " << c["frames_dropped"] << " dropped here, ~" << c["frames_missing_upstream"]
+         << " missing upstream (stamp gaps), " << c["written_rate_hz"].get<double>() << " Hz, " << c["bytes"]
+         << " bytes, " << c["encode_ms_per_frame"].get<double>() << " ms/frame\n";
   }
   for (const auto& topic : report["topics"].items()) {
     const auto& t = topic.value();
@@ -490,6 +494,15 @@ nlohmann::json RawLogger::stop(const std::string& reason) {
   text << "  total " << report["total_bytes"] << " bytes, CPU " << report["cpu_cores_used"].get<double>()
        << " cores; report: " << metaPath("recording_report.json");
   ROS_INFO("%s", text.str().c_str());
+  for (const auto& camera : report["cameras"].items()) {
+    const uint64_t missing = camera.value()["frames_missing_upstream"].get<uint64_t>();
+    if (missing > 0) {
+      ROS_WARN("%s: about %llu frames never reached the logger (gaps in the header stamps): the publisher, the "
+               "network or this machine cannot move that many frames; lower the resolution or rate, or check "
+               "the camera driver", camera.value()["topic"].get<std::string>().c_str(),
+               static_cast<unsigned long long>(missing));
+    }
+  }
   return report;
 }
 

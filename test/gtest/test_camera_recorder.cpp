@@ -242,3 +242,11 @@ TEST(CameraRecorder, FullQueueDropsAreCountedAndReported) {
   EXPECT_EQ(dropped[0]["reason"], "queue_full");
   EXPECT_EQ(dropped[1]["timestamp_ns"].get<int64_t>(), makeFrame(4).stamp_ns);
 }
+
+// Stamps:   0 10 20 . . 50 60 . 80   (period 10; gaps of 3 and 2 periods)
+// Missing:  2 + 1 = 3
+TEST(EstimateMissingFrames, GapsOfWholePeriods) {
+  EXPECT_EQ(estimateMissingFrames({0, 10, 20, 50, 60, 80}), 3u);
+  EXPECT_EQ(estimateMissingFrames({0, 10, 21, 29, 40}), 0u);  // jitter is not a gap
+  EXPECT_EQ(estimateMissingFrames({0, 40}), 0u);              // too few to know the period
+}

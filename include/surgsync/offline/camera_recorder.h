@@ -12,6 +12,7 @@
 #include <mutex>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "surgsync/offline/json_lines_writer.h"
 #include "surgsync/offline/video_encoder.h"
@@ -33,6 +34,10 @@ struct CameraRecorderOptions {
   size_t queue_capacity = 30;
 };
 
+// Frames that never reached the recorder (lost before it: publisher or subscriber queue, network),
+// estimated from the gaps in the header stamps: a gap of n median intervals hides n - 1 frames.
+uint64_t estimateMissingFrames(const std::vector<int64_t>& stamps_ns);
+
 struct CameraRecorderStats {
   uint64_t frames_received = 0;
   uint64_t frames_written = 0;
@@ -40,7 +45,8 @@ struct CameraRecorderStats {
   uint64_t bytes_written = 0;
   int64_t first_stamp_ns = 0;
   int64_t last_stamp_ns = 0;
-  int64_t encode_time_ns = 0;  // worker time spent encoding and writing
+  int64_t encode_time_ns = 0;  // worker wall time spent encoding and writing
+  uint64_t frames_missing_upstream = 0;  // estimateMissingFrames over the written stamps (at stop)
   size_t max_queue_depth = 0;
   int width = 0;
   int height = 0;
@@ -88,6 +94,7 @@ class CameraRecorder {
   bool stopping_ = false;
   bool encoder_failed_ = false;
   CameraRecorderStats stats_;
+  std::vector<int64_t> written_stamps_ns_;  // 8 bytes a frame: 1.7 MB per hour at 60 Hz
   std::thread worker_;
 };
 

@@ -265,3 +265,18 @@ def test_offline_clip_with_every_camera_side_by_side(tmp_path, open_window):
     press(window, Qt.Key_V)
     assert window.streams == ["left"] and window.wait_for_frame()
     assert window.frame_view._array.shape == (HEIGHT, WIDTH, 3)
+
+
+def test_autosave_and_close_write_the_labels(tmp_path, open_window, app):
+    clip = write_clip(tmp_path, frames=5)
+    window = open_window(clip, "--autosave-interval-s", "0.2")
+    press(window, Qt.Key_W)                                   # PSM2 contact on frame 0
+    deadline = time.monotonic() + 20.0
+    while window.store.has_unsaved_changes and time.monotonic() < deadline:
+        app.processEvents(QtCore.QEventLoop.AllEvents, 50)
+    assert json.loads((clip / "annotation/contact_detection/0.json").read_text()) == {"PSM1": 0, "PSM2": 1}
+    press(window, Qt.Key_End)
+    press(window, Qt.Key_R)                                   # recovery range on the last frame
+    window.autosave_timer.stop()
+    assert window.close()
+    assert json.loads((clip / "meta_data.json").read_text())["recovery"] == [[4, 4]]

@@ -6,6 +6,7 @@ stderr and exit status 2 (Qt itself aborts with a core dump when it finds no dis
 from __future__ import annotations
 
 import os
+import signal
 import sys
 from typing import Optional, Sequence
 
@@ -15,6 +16,8 @@ from surgsync.params import ParamError
 from ..settings import parse_settings
 from ..store import AnnotationStore
 from ..vocabulary import VocabularyError, load_vocabulary
+
+SIGNAL_POLL_MS = 200
 
 
 def display_problem(environ=os.environ) -> Optional[str]:
@@ -46,5 +49,20 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         print(f"annotate.py: {problem} (shown read-only until started empty)", file=sys.stderr)
     app = QtWidgets.QApplication.instance() or QtWidgets.QApplication([sys.argv[0]])
     window = AnnotationWindow(store, settings)
+    close_on_signals(window)
     window.show()
     return app.exec_()
+
+
+def close_on_signals(window) -> None:
+    """Ctrl-C or a SIGTERM closes the window the normal way, so that the labels are saved.
+
+    Python runs signal handlers only between bytecodes, and Qt's loop is C++: a short timer
+    hands control back to Python regularly."""
+    from PyQt5 import QtCore
+
+    for number in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(number, lambda *_: window.close())
+    timer = QtCore.QTimer(window)
+    timer.timeout.connect(lambda: None)
+    timer.start(SIGNAL_POLL_MS)

@@ -38,9 +38,10 @@ class LabelPicker(QtWidgets.QFrame):
         self.list.itemActivated.connect(lambda item: self._finish(item.data(QtCore.Qt.UserRole)))
         self.hide()
 
-    def open(self, title: str, options: Sequence[Tuple[str, str]], allow_none: bool = True) -> None:
+    def open(self, title: str, options: Sequence[Tuple[str, str]]) -> None:
+        """Offer "(none)" and ``options`` (id, description), in that order."""
         self.title.setText(title)
-        self._options = ([(None, NONE_ITEM_TEXT)] if allow_none else []) + [(i, f"{i}  {t}") for i, t in options]
+        self._options = [(None, NONE_ITEM_TEXT)] + [(i, f"{i}  {t}") for i, t in options]
         self.line_edit.clear()
         self._filter("")
         parent = self.parentWidget()

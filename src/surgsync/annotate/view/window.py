@@ -580,7 +580,9 @@ class AnnotationWindow(QtWidgets.QMainWindow):
             return f"<p style='margin:0 0 4px 0'><b>{html.escape(name)}</b>&nbsp; {shown}{meaning}</p>"
 
         rows = [line(f"contact {t.arm}", doc.value(t, frame), "") for t in CONTACT_TRACKS]
-        rows.append(line("phase", phase, vocabulary.describe(PHASE, phase) if phase else ""))
+        task = vocabulary.task_of_phase(phase)
+        rows.append(line("phase", phase, (vocabulary.describe(PHASE, phase) + (f" (task {task})" if task else ""))
+                         if phase else ""))
         step = doc.value(STEP_TRACK, frame)
         rows.append(line("step", step, vocabulary.describe(STEP, step, phase) if step else ""))
         for track in GESTURE_TRACKS:

@@ -292,7 +292,8 @@ def find_clip_folders(path: pathlib.Path) -> Tuple[List[pathlib.Path], bool]:
     return find_clips(path), True
 
 
-def build_report(target, out_dir=None, plots: bool = True) -> Tuple[Dict[str, Any], str, pathlib.Path]:
+def build_report(target, out_dir=None, plots: bool = True,
+                 ground_truth: bool = True) -> Tuple[Dict[str, Any], str, pathlib.Path]:
     """Read, summarize and write the report of a clip or a data root; returns (report, text, out_dir)."""
     target = pathlib.Path(target)
     if not target.is_dir():
@@ -303,8 +304,9 @@ def build_report(target, out_dir=None, plots: bool = True) -> Tuple[Dict[str, An
     clips_by_variant: Dict[str, List[ClipStamps]] = {}
     for path in paths:
         if (path / schema.IN_PROGRESS_MARKER).exists():
-            continue  # still being recorded
-        stamps = read_clip_stamps(path)
+            print(f"sync_report: {path} is still being recorded, left out", file=sys.stderr)
+            continue
+        stamps = read_clip_stamps(path, ground_truth=ground_truth)
         clips_by_variant.setdefault(stamps.variant, []).append(stamps)
     if not clips_by_variant:
         raise ClipError(f"{target}: every clip is still being recorded")
@@ -337,9 +339,12 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     parser.add_argument("target", help="a clip folder or a data root")
     parser.add_argument("--out", help="output folder (default <clip>/preprocess/sync_report or <root>/sync_report)")
     parser.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    parser.add_argument("--no-ground-truth", action="store_true",
+                        help="do not decode the simulator's time code from the images (faster)")
     args = parser.parse_args(argv)
     try:
-        _, text, out_dir = build_report(args.target, args.out, plots=not args.no_plots)
+        _, text, out_dir = build_report(args.target, args.out, plots=not args.no_plots,
+                                        ground_truth=not args.no_ground_truth)
     except ClipError as err:
         print(f"sync_report: error: {err}", file=sys.stderr)
         return 1

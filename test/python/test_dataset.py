@@ -109,3 +109,20 @@ def test_command_line_export_and_error(tmp_path, capsys):
     assert "2 frames" in capsys.readouterr().out and (tmp_path / "k.csv").is_file()
     assert main([str(clip), "--export", str(tmp_path / "k.xlsx")]) == 1
     assert "unknown export format 'xlsx'" in capsys.readouterr().err
+
+
+def test_released_offline_layout_reads_jaw_inside_arm_and_side1(tmp_path):
+    import json
+    clip = factory.make_clip(tmp_path, frames=2, dataset="offline_released", side=True)
+    for index in range(2):  # the released offline form: jaw and measured_frequency inside arm, no setpoint_cp
+        path = clip / f"kinematic/PSM1/{index}.json"
+        record = json.loads(path.read_text())[0]
+        record["arm"]["jaw"] = record.pop("jaw")
+        record["arm"]["measured_frequency"] = record.pop("measured_frequency")
+        del record["arm"]["setpoint_data"]["setpoint_cp"]
+        path.write_text(json.dumps([record]))
+    assert (clip / "image/side1/0.png").is_file()
+    frame = open_dataset(clip, arms=["PSM1"])[1]
+    assert frame.kinematics["PSM1"]["jaw_measured_js.position"].tolist() == [0.3]
+    assert np.isnan(frame.kinematics["PSM1"]["setpoint_cp.orientation"]).all()
+    assert frame.images["side"].shape == (factory.HEIGHT, factory.WIDTH, 3)

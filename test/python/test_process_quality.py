@@ -34,3 +34,13 @@ def test_stage_writes_per_frame_values_and_clip_mean_std(tmp_path):
     summary = pipeline.read_marker(clip, "quality")["summary"]
     assert summary["left"]["mean"] == pytest.approx(np.mean(left), rel=1e-5)
     assert summary["left"]["std"] == pytest.approx(np.std(left), rel=1e-4) and summary["left"]["frames"] == 3
+
+
+def test_offline_side_camera_is_read_from_side1(tmp_path):
+    clip = factory.make_clip(tmp_path, frames=2, dataset="offline_x", side=True)
+    config = tmp_path / "q.yaml"
+    config.write_text("quality: {cameras: [left, side]}\n")
+    assert pipeline.main([str(clip), "--stages", "quality", "--config", str(config), "--quiet", "--workers", "1"]) == 0
+    summary = pipeline.read_marker(clip, "quality")["summary"]
+    side = cv2.imread(str(clip / "image/side1/0.png"))
+    assert summary["side"]["mean"] == pytest.approx(laplacian_variance(side), rel=1e-5)  # same image each frame

@@ -148,3 +148,15 @@ def test_hand_eye_of_either_file_form_gives_the_same_transform(tmp_path):
                                 "base-frame": {"reference-frame": "left", "transform": flipped}}))
     for path in list(paths.values()) + [both]:
         np.testing.assert_allclose(hand_eye_transform(path), factory.CAMERA_T_BASE, atol=1e-12)
+
+
+def test_missing_kinematics_is_flagged_and_warned_once(tmp_path, caplog):
+    clip = factory.make_clip(tmp_path, frames=3)
+    for index in (0, 2):
+        path = clip / f"kinematic/PSM2/{index}.json"
+        path.write_text(path.read_text().replace('"local_measured_cp"', '"elsewhere"'))
+    assert run_reproject(tmp_path, clip, cameras=["left"]) == 0
+    status = {(r["frame"], r["arm"]): r["status"] for r in read_tips(clip)}
+    assert status[(0, "PSM2")] == status[(2, "PSM2")] == "no_kinematics" and status[(1, "PSM2")] == "visible"
+    warnings = [r for r in caplog.records if "had no local_measured_cp kinematics" in r.getMessage()]
+    assert len(warnings) == 1 and "2 tip projections" in warnings[0].getMessage()

@@ -80,3 +80,9 @@ def test_a_folder_that_is_no_clip_is_a_one_line_error(tmp_path, capsys):
     assert sync_report.main([str(tmp_path / "photos")]) == 1
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "neither a clip" in err
+
+
+def test_ground_truth_can_be_left_out(tmp_path):
+    clip = factory.make_sim_clip(tmp_path, frames=2)
+    report, _, _ = sync_report.build_report(clip, out_dir=tmp_path / "out", plots=False, ground_truth=False)
+    assert "ground_truth_error" not in report["variants"]["online"]

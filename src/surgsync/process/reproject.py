@@ -19,6 +19,7 @@ from __future__ import annotations
 import csv
 import dataclasses
 import enum
+import logging
 import pathlib
 from typing import Any, Dict, List, NamedTuple, Optional, Sequence, Tuple
 
@@ -36,6 +37,8 @@ NAME = "reproject"
 PREREQUISITES: Tuple[str, ...] = ()
 TIPS_FILE = "tips.csv"
 TIPS_COLUMNS = ("frame", "camera", "arm", "u_px", "v_px", "depth_m", "status")
+
+log = logging.getLogger("surgsync.process")
 
 
 class TipStatus(str, enum.Enum):
@@ -320,6 +323,10 @@ def plan(clip: RawClip, config: Dict[str, Any], out_dir: pathlib.Path) -> StageP
         counts: Dict[str, int] = {}
         for row in rows:
             counts[row[-1]] = counts.get(row[-1], 0) + 1
+        missing = counts.get(TipStatus.NO_KINEMATICS.value, 0)
+        if missing:  # one line for the clip, not one per frame
+            log.warning("%s: %d tip projections had no %s kinematics (see %s)", clip.path, missing,
+                        config["pose_topic"], out_dir / TIPS_FILE)
         return {"tips": counts}
 
     return StagePlan(function=reproject_frame, context=context, tasks=clip.indices, finish=finish)

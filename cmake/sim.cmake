@@ -23,6 +23,7 @@ target_link_libraries(surgsync_sim ${OpenCV_LIBRARIES} yaml-cpp)
 add_library(surgsync_sim_nodes
   src/sim/param_helpers.cpp
   src/sim/header_stamp.cpp
+  src/sim/wire_image.cpp
   src/sim/dvrk_sim_node.cpp
   src/sim/camera_sim_node.cpp)
 target_include_directories(surgsync_sim_nodes PUBLIC ${roslib_INCLUDE_DIRS} ${topic_tools_INCLUDE_DIRS})
@@ -62,6 +63,11 @@ if(CATKIN_ENABLE_TESTING)
   find_package(rostest REQUIRED)
   add_rostest_gtest(sim_topics_checks test/rostest/sim_topics.test test/rostest/sim_topics_checks.cpp)
   target_link_libraries(sim_topics_checks surgsync_sim_nodes ${GTEST_LIBRARIES})
+  # The wire-format image needs roscpp's serialization but no master.
+  catkin_add_gtest(test_sim_wire_image test/gtest/test_sim_wire_image.cpp)
+  if(TARGET test_sim_wire_image)
+    target_link_libraries(test_sim_wire_image surgsync_sim_nodes ${GTEST_MAIN_LIBRARIES})
+  endif()
   add_rostest(test/rostest/sim_ground_truth.test)
   add_rostest(test/rostest/sim_faults.test)
 endif()

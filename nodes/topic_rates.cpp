@@ -56,7 +56,7 @@ int main(int argc, char** argv) {
     return 1;
   }
 
-  ros::AsyncSpinner spinner(1);
+  ros::AsyncSpinner spinner(2);  // two callbacks at once: full-size frames take a while
   spinner.start();
   std::map<std::string, std::unique_ptr<Measured>> topics;
   std::mutex mutex;

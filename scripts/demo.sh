@@ -32,18 +32,24 @@ for _ in $(seq 60); do
   sleep 0.5
 done
 "${SURGSYNC_WS}/devel/lib/surgsync/topic_rates" _duration_s:="${duration_s}" _settle_s:=1.5 _json:="${report}"
-python3 - "${report}" <<'PY'
+expected=("$(rosparam get /dvrk_sim/rate_hz)" "$(rosparam get /camera_sim/stereo_rate_hz)" \
+  "$(rosparam get /camera_sim/side_rate_hz)")
+python3 - "${report}" "${expected[@]}" <<'PY'
 import json, sys
 rates = json.load(open(sys.argv[1]))
-# "At its rate": delivered as fast as its stamps advance (the publisher keeps up). Contact
-# inputs are events (published on change only), counted apart.
+arm_hz, stereo_hz, side_hz = (float(v) for v in sys.argv[2:5])
+def expected_hz(topic):
+    if topic.startswith("/endoscope/"):
+        return stereo_hz
+    return side_hz if topic.startswith("/side/") else arm_hz
+# Contact inputs are events (published on change only): counted apart. A stream is "at its rate"
+# when this subscriber received at least 90 % of its nominal rate.
 streams = {t: r for t, r in rates.items() if not t.startswith("/IO/")}
-keeping_up = [t for t, r in streams.items()
-              if r["stamp_hz"] and r["arrival_hz"] and r["arrival_hz"] >= 0.9 * r["stamp_hz"]]
+at_rate = [t for t, r in streams.items() if (r["arrival_hz"] or 0) >= 0.9 * expected_hz(t)]
 events = sum(r["messages"] for t, r in rates.items() if t.startswith("/IO/"))
-print(f"simulator running, {len(keeping_up)} topics at their rates "
-      f"(of {len(streams)} streams; {len(rates) - len(streams)} contact inputs, {events} events)")
-for t in sorted(set(streams) - set(keeping_up)):
-    r = streams[t]
-    print(f"  behind: {t}: arrivals {r['arrival_hz'] or 0:.1f} Hz for stamps at {r['stamp_hz'] or 0:.1f} Hz")
+print(f"simulator running, {len(at_rate)} topics at their rates (of {len(streams)} streams; "
+      f"{len(rates) - len(streams)} contact inputs with {events} events)")
+for t in sorted(set(streams) - set(at_rate)):
+    print(f"  below its rate: {t}: {streams[t]['arrival_hz'] or 0:.1f} Hz received, "
+          f"{expected_hz(t):.1f} Hz nominal")
 PY

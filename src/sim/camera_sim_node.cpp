@@ -1,9 +1,6 @@
 #include "surgsync/sim/camera_sim_node.h"
 
 #include <algorithm>
-#include <numeric>
-
-#include <sensor_msgs/image_encodings.h>
 
 #include "surgsync/sim/camera_model.h"
 #include "surgsync/sim/param_helpers.h"
@@ -137,13 +134,8 @@ bool CameraSimNode::addStream(const std::string& stream_name, const std::string&
                                                      seed_ + log_topics->size());
     const std::string base = view_names.size() > 1 ? ns + "/" + view_name : ns;
     view->info = cameraInfoFromModel(model, view_name + "_camera");
-    view->image.header.frame_id = view->info.header.frame_id;
-    view->image.width = static_cast<uint32_t>(width_px);
-    view->image.height = static_cast<uint32_t>(height_px);
-    view->image.encoding = sensor_msgs::image_encodings::BGR8;
-    view->image.step = static_cast<uint32_t>(width_px * 3);
-    view->image.data.resize(static_cast<size_t>(width_px) * height_px * 3);
-    view->image_pub = nh_.advertise<sensor_msgs::Image>(base + "/image_raw", 2);
+    view->images = std::make_unique<WireImagePool>(view->info.header.frame_id, width_px, height_px);
+    view->image_pub = nh_.advertise<WireImage>(base + "/image_raw", 2);
     view->info_pub = nh_.advertise<sensor_msgs::CameraInfo>(base + "/camera_info", 2);
     view->log_id = static_cast<uint32_t>(log_topics->size());
     log_topics->push_back(base + "/image_raw");
@@ -156,44 +148,34 @@ bool CameraSimNode::addStream(const std::string& stream_name, const std::string&
   return true;
 }
 
-void CameraSimNode::streamLoop(CameraStream& stream, int stream_index) {
+void CameraSimNode::cameraLoop(const CameraStream& stream, CameraView& view, int jitter_stream) {
   const FrameSchedule& schedule = *stream.schedule;
   const int64_t frame_period_ns = secondsToNs(1.0 / stream.rate_hz);
   int64_t k = schedule.firstFrameAtOrAfter(nowNs() + frame_period_ns);
-  std::vector<size_t> order(stream.views.size());
   while (ros::ok()) {
     const int64_t t_c_ns = schedule.captureTimeNs(k);
     const int64_t render_start_ns = nowNs();
-    for (auto& view : stream.views) {
-      cv::Mat frame(view->renderer->camera().height_px, view->renderer->camera().width_px,
-                    CV_8UC3, view->image.data.data());
-      view->renderer->render(t_c_ns, frame);
-    }
-    stream.render_ns += nowNs() - render_start_ns;
-    std::iota(order.begin(), order.end(), 0);
-    auto stamp_of = [&](size_t v) { return schedule.stampNs(k, stream_index * 8 + int(v)); };
-    std::sort(order.begin(), order.end(), [&](size_t a, size_t b) { return stamp_of(a) < stamp_of(b); });
-    for (size_t v : order) {
-      CameraView& view = *stream.views[v];
-      const int64_t stamp_ns = stamp_of(v);
-      sleepUntilNs(stamp_ns);  // returns at once when already late
-      view.image.header.stamp = rosTimeFromNs(stamp_ns);
-      view.info.header.stamp = view.image.header.stamp;
-      const int64_t publish_start_ns = nowNs();
-      if (publish_log_) publish_log_->record(view.log_id, stamp_ns, t_c_ns, publish_start_ns);
-      view.image_pub.publish(view.image);
-      view.info_pub.publish(view.info);
-      stream.publish_ns += nowNs() - publish_start_ns;
-      ++view.published;
-    }
-    ++stream.frames;
+    WireImage& image = view.images->acquire();
+    cv::Mat frame(image.height_px, image.width_px, CV_8UC3, image.pixels());
+    view.renderer->render(t_c_ns, frame);
+    view.render_ns += nowNs() - render_start_ns;
+    const int64_t stamp_ns = schedule.stampNs(k, jitter_stream);
+    sleepUntilNs(stamp_ns);  // returns at once when already late
+    view.info.header.stamp = rosTimeFromNs(stamp_ns);
+    image.setHeader(view.seq++, view.info.header.stamp);
+    const int64_t publish_start_ns = nowNs();
+    if (publish_log_) publish_log_->record(view.log_id, stamp_ns, t_c_ns, publish_start_ns);
+    view.image_pub.publish(image);
+    view.info_pub.publish(view.info);
+    view.publish_ns += nowNs() - publish_start_ns;
+    ++view.published;
     ++k;
     // More than a frame late: skip to the frame now due, as a capture device drops frames.
-    const int64_t late_ns = nowNs() - schedule.stampNs(k, stream_index * 8);
-    if (late_ns > frame_period_ns) {
-      const int64_t due = schedule.firstFrameAtOrAfter(nowNs() - schedule.latencyNs());
+    const int64_t now_ns = nowNs();
+    if (now_ns - schedule.stampNs(k, jitter_stream) > frame_period_ns) {
+      const int64_t due = schedule.firstFrameAtOrAfter(now_ns - schedule.latencyNs());
       if (due > k) {
-        stream.dropped += due - k;
+        view.dropped += due - k;
         k = due;
       }
     }
@@ -207,26 +189,20 @@ void CameraSimNode::logRates(const ros::WallTimerEvent&) {
   size_t i = 0;
   for (const auto& stream : streams_) {
     for (const auto& view : stream->views) {
-      if (last_counts_.size() <= i) last_counts_.push_back(0);
-      const int64_t count = view->published;
-      char text[96];
-      std::snprintf(text, sizeof(text), "%s %.1f Hz, ", view->name.c_str(),
-                    (count - last_counts_[i]) / elapsed_s);
+      if (last_totals_.size() <= i) last_totals_.push_back({0, 0, 0});
+      std::array<int64_t, 3>& last = last_totals_[i++];
+      const std::array<int64_t, 3> totals{view->published.load(), view->render_ns.load(),
+                                          view->publish_ns.load()};
+      const double frames = static_cast<double>(std::max<int64_t>(1, totals[0] - last[0]));
+      char text[200];
+      std::snprintf(text, sizeof(text),
+                    "%s %.1f Hz (%lld dropped, render %.2f ms, publish %.2f ms per frame); ",
+                    view->name.c_str(), (totals[0] - last[0]) / elapsed_s,
+                    static_cast<long long>(view->dropped.load()), (totals[1] - last[1]) * 1e-6 / frames,
+                    (totals[2] - last[2]) * 1e-6 / frames);
       line += text;
-      last_counts_[i++] = count;
+      last = totals;
     }
-    const size_t s = &stream - &streams_[0];
-    if (last_stream_totals_.size() <= s) last_stream_totals_.push_back({0, 0, 0});
-    std::array<int64_t, 3>& last = last_stream_totals_[s];
-    const std::array<int64_t, 3> now_totals{stream->frames.load(), stream->render_ns.load(),
-                                            stream->publish_ns.load()};
-    const double frames = std::max<int64_t>(1, now_totals[0] - last[0]);
-    char text[160];
-    std::snprintf(text, sizeof(text), "%lld %s frames dropped (render %.2f ms, publish %.2f ms per frame); ",
-                  static_cast<long long>(stream->dropped.load()), stream->name.c_str(),
-                  (now_totals[1] - last[1]) * 1e-6 / frames, (now_totals[2] - last[2]) * 1e-6 / frames);
-    line += text;
-    last = now_totals;
   }
   ROS_INFO("camera_sim: %s", line.c_str());
   if (publish_log_) publish_log_->flush();
@@ -235,9 +211,12 @@ void CameraSimNode::logRates(const ros::WallTimerEvent&) {
 
 void CameraSimNode::run() {
   last_rate_log_ = ros::WallTime::now();
-  for (size_t i = 0; i < streams_.size(); ++i) {
-    threads_.emplace_back(&CameraSimNode::streamLoop, this, std::ref(*streams_[i]),
-                          static_cast<int>(i));
+  for (size_t s = 0; s < streams_.size(); ++s) {
+    for (size_t v = 0; v < streams_[s]->views.size(); ++v) {
+      // each camera draws its own jitter: left and right of one frame pair differ
+      threads_.emplace_back(&CameraSimNode::cameraLoop, this, std::cref(*streams_[s]),
+                            std::ref(*streams_[s]->views[v]), static_cast<int>(s * 8 + v));
+    }
   }
   ros::spin();
   for (std::thread& thread : threads_) thread.join();

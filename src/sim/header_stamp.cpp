@@ -22,7 +22,9 @@ bool typeHasHeader(const std::string& message_definition) {
 
 std::optional<int64_t> headerStampNs(const topic_tools::ShapeShifter& message) {
   if (!typeHasHeader(message.getMessageDefinition()) || message.size() < 12) return std::nullopt;
-  std::vector<uint8_t> bytes(message.size());
+  // ShapeShifter only hands out a full copy; reuse one buffer per thread (frames are megabytes).
+  thread_local std::vector<uint8_t> bytes;
+  bytes.resize(message.size());
   ros::serialization::OStream stream(bytes.data(), static_cast<uint32_t>(bytes.size()));
   message.write(stream);
   uint32_t sec = 0, nsec = 0;

@@ -75,21 +75,23 @@ SceneRenderer::SceneRenderer(const CameraModel& camera, std::vector<SceneTool> t
       tools_(std::move(tools)),
       background_(makeTissueTexture(camera.width_px, camera.height_px, seed)) {}
 
-void SceneRenderer::markDirty(const cv::Rect& rect) {
+void SceneRenderer::markDirty(std::vector<cv::Rect>& dirty, const cv::Rect& rect) const {
   const cv::Rect clipped = rect & cv::Rect(0, 0, camera_.width_px, camera_.height_px);
-  if (clipped.area() > 0) dirty_.push_back(clipped);
+  if (clipped.area() > 0) dirty.push_back(clipped);
 }
 
 void SceneRenderer::render(int64_t t_c_ns, cv::Mat& frame) {
-  if (frame.data != last_buffer_ || frame.rows != background_.rows ||
-      frame.cols != background_.cols) {
-    frame.create(background_.size(), CV_8UC3);
+  frame.create(background_.size(), CV_8UC3);  // no-op for a buffer of the right size
+  auto known = dirty_by_buffer_.find(frame.data);
+  if (known == dirty_by_buffer_.end()) {
+    if (dirty_by_buffer_.size() > 16) dirty_by_buffer_.clear();  // buffers come and go
     background_.copyTo(frame);
-    last_buffer_ = frame.data;
+    known = dirty_by_buffer_.emplace(frame.data, std::vector<cv::Rect>()).first;
   } else {
-    for (const cv::Rect& rect : dirty_) background_(rect).copyTo(frame(rect));
+    for (const cv::Rect& rect : known->second) background_(rect).copyTo(frame(rect));
   }
-  dirty_.clear();
+  std::vector<cv::Rect>& dirty = known->second;
+  dirty.clear();
 
   struct Marker {
     cv::Point2d tip;
@@ -127,7 +129,7 @@ void SceneRenderer::render(int64_t t_c_ns, cv::Mat& frame) {
         const cv::Point2d clo(std::max(lo.x, -pad), std::max(lo.y, -pad));
         const cv::Point2d chi(std::min(hi.x, camera_.width_px + pad),
                               std::min(hi.y, camera_.height_px + pad));
-        markDirty(cv::Rect(cv::Point(static_cast<int>(clo.x - pad), static_cast<int>(clo.y - pad)),
+        markDirty(dirty, cv::Rect(cv::Point(static_cast<int>(clo.x - pad), static_cast<int>(clo.y - pad)),
                            cv::Point(static_cast<int>(chi.x + pad) + 1,
                                      static_cast<int>(chi.y + pad) + 1)));
       }
@@ -140,7 +142,7 @@ void SceneRenderer::render(int64_t t_c_ns, cv::Mat& frame) {
                tipMarkerColourBgr(m.arm), cv::FILLED, cv::LINE_8, kSubpixelBits);
     const int reach = m.radius_px + 2;
     if (std::abs(m.tip.x) < 1e6 && std::abs(m.tip.y) < 1e6) {
-      markDirty(cv::Rect(static_cast<int>(m.tip.x) - reach, static_cast<int>(m.tip.y) - reach,
+      markDirty(dirty, cv::Rect(static_cast<int>(m.tip.x) - reach, static_cast<int>(m.tip.y) - reach,
                          2 * reach + 1, 2 * reach + 1));
     }
   }

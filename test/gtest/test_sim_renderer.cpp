@@ -91,12 +91,14 @@ TEST(SimRenderer, IncrementalRedrawEqualsAFreshRender) {
   Scene scene = loadScene("left", 960, 540);
   SceneRenderer reused(scene.camera, scene.tools, 4);
   SceneRenderer fresh(scene.camera, scene.tools, 4);
-  cv::Mat buffer;
+  std::array<cv::Mat, 2> rotation;  // two buffers in turn, as camera_sim's pool does
   for (int i = 0; i < 10; ++i) {
     const int64_t t_c_ns = kEpochNs + i * 250'000'000LL;
+    cv::Mat& buffer = rotation[i % 2];
     reused.render(t_c_ns, buffer);
     cv::Mat new_buffer;
     fresh.render(t_c_ns, new_buffer);
+    fresh.forget(new_buffer);
     EXPECT_EQ(cv::norm(buffer, new_buffer, cv::NORM_INF), 0.0) << "frame " << i;
   }
 }

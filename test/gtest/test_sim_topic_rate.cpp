@@ -18,13 +18,13 @@ TEST(SimTopicRate, NothingOrOneMessageHasNoRate) {
   EXPECT_FALSE(m.stampRateHz());
 }
 
-// Stamps:   0 1 2 3 ... 999 ms (one zero stamp at 500)
+// Stamps:   1 2 3 ... 1000 ms (sample 500 goes out with stamp 0)
 // Arrivals: bursts of 10 every 10 ms
 TEST(SimTopicRate, BurstyArrivalsKeepTheStampRate) {
   TopicRateMeter m;
   for (int64_t k = 0; k < 1000; ++k) {
     const int64_t arrival = (k / 10) * 10 * kMs + 9 * kMs;
-    m.add(arrival, k == 500 ? 0 : k * kMs);
+    m.add(arrival, k == 500 ? 0 : (k + 1) * kMs);
   }
   EXPECT_EQ(m.count(), 1000);
   EXPECT_EQ(m.zeroStamps(), 1);

@@ -32,15 +32,20 @@ def stamp_ns(msg):
 class Collector:
     """Keeps the first `limit` messages of a topic, then unsubscribes."""
 
-    def __init__(self, topic, msg_type, limit, queue_size=1000):
+    def __init__(self, topic, msg_type, limit, queue_size=1000, every=1):
         self.messages = []
         self.arrivals_ns = []
         self.limit = limit
+        self._every = every
+        self._seen = 0
         self.done = threading.Event()
         self._sub = rospy.Subscriber(topic, msg_type, self._on_message, queue_size=queue_size,
                                      buff_size=2**26)
 
     def _on_message(self, msg):
+        self._seen += 1
+        if (self._seen - 1) % self._every:
+            return
         if len(self.messages) < self.limit:
             self.messages.append(msg)
             self.arrivals_ns.append(time.time_ns())
@@ -67,7 +72,9 @@ class SimGroundTruth(unittest.TestCase):
         cls.psms = ("PSM1", "PSM2")
         topics = {"left": "/endoscope/left/image_raw", "right": "/endoscope/right/image_raw",
                   "side": "/side/image_raw"}
-        cls.frames = {cam: Collector(t, Image, 6, queue_size=1) for cam, t in topics.items()}
+        # frames spread over ~3 s, so that the tools are seen in several configurations
+        cls.frames = {cam: Collector(t, Image, 6, queue_size=1, every=12 if cam != "side" else 6)
+                      for cam, t in topics.items()}
         cls.info = Collector("/endoscope/left/camera_info", CameraInfo, 1)
         cls.kinematics = {
             "PSM1/measured_cp": Collector("/PSM1/measured_cp", PoseStamped, 300),
@@ -105,12 +112,15 @@ class SimGroundTruth(unittest.TestCase):
                 size = (msg.width, msg.height)
                 truths = {arm: ground_truth.true_tip_pixel(arm, t_c_ns, camera, image_size=size)
                           for arm in self.psms}
+                radii = {arm: ground_truth.tip_marker_radius_px(arm, t_c_ns, camera, image_size=size)
+                         for arm in self.psms}
                 stripe = ground_truth.stripe_height_px(msg.height)
                 for arm, truth in truths.items():
-                    margin = 90  # the largest disc radius (80 px) and its outline
+                    margin = radii[arm] + 2
                     clear = (margin < truth[0] < msg.width - margin
                              and stripe + margin < truth[1] < msg.height - margin
-                             and all(np.hypot(truth[0] - other[0], truth[1] - other[1]) > 2 * margin
+                             and all(np.hypot(truth[0] - other[0], truth[1] - other[1])
+                                     > margin + radii[a] + 2
                                      for a, other in truths.items() if a != arm))
                     if not clear:
                         continue  # partly off-frame, under the stripe, or overlapping a disc

@@ -1,6 +1,6 @@
-// camera_sim: the simulated camera rig in one node. Two streams, each on its own thread and fixed
-// capture schedule: the stereo endoscope (left + right, genlocked: one capture time per frame
-// pair) and the side camera. Frame k is rendered for its capture time t_c and published at
+// camera_sim: the simulated camera rig in one node. Two streams, each with its fixed capture
+// schedule: the stereo endoscope (left + right, genlocked: one capture time per frame pair) and
+// the side camera. Each camera renders and publishes on its own thread. Frame k is rendered for its capture time t_c and published at
 // header.stamp = t_c + latency + jitter, not before that wall time (a capture card delivers late).
 // A stream that falls more than a frame behind drops frames rather than publishing old ones.
 // Parameters: config/sim.yaml.
@@ -18,6 +18,7 @@
 #include "surgsync/sim/publish_log.h"
 #include "surgsync/sim/scene_renderer.h"
 #include "surgsync/sim/schedule.h"
+#include "surgsync/sim/wire_image.h"
 
 namespace surgsync {
 namespace sim {
@@ -34,28 +35,28 @@ class CameraSimNode {
   struct CameraView {
     std::string name;  // left, right, side
     std::unique_ptr<SceneRenderer> renderer;
-    sensor_msgs::Image image;
+    std::unique_ptr<WireImagePool> images;  // rendered into in place, published without a copy
+    uint32_t seq = 0;
     sensor_msgs::CameraInfo info;
     ros::Publisher image_pub;
     ros::Publisher info_pub;
     uint32_t log_id = 0;
-    int64_t published = 0;
+    std::atomic<int64_t> published{0};
+    std::atomic<int64_t> dropped{0};
+    std::atomic<int64_t> render_ns{0};   // time spent rendering, for the rate log
+    std::atomic<int64_t> publish_ns{0};  // time spent in publish()
   };
   struct CameraStream {
     std::string name;  // stereo, side
     std::unique_ptr<FrameSchedule> schedule;
     double rate_hz = 0;
     std::vector<std::unique_ptr<CameraView>> views;
-    std::atomic<int64_t> dropped{0};
-    std::atomic<int64_t> frames{0};
-    std::atomic<int64_t> render_ns{0};   // time spent rendering, for the rate log
-    std::atomic<int64_t> publish_ns{0};  // time spent in publish() (serialization)
   };
 
   bool addStream(const std::string& stream_name, const std::string& ns,
                  const std::vector<std::string>& view_names, const std::string& size_prefix,
                  std::vector<std::string>* log_topics);
-  void streamLoop(CameraStream& stream, int stream_index);
+  void cameraLoop(const CameraStream& stream, CameraView& view, int jitter_stream);
   void logRates(const ros::WallTimerEvent& event);
 
   ros::NodeHandle nh_;
@@ -68,8 +69,7 @@ class CameraSimNode {
   std::unique_ptr<PublishLogWriter> publish_log_;
   ros::WallTimer rate_timer_;
   ros::WallTime last_rate_log_;
-  std::vector<int64_t> last_counts_;
-  std::vector<std::array<int64_t, 3>> last_stream_totals_;  // frames, render_ns, publish_ns
+  std::vector<std::array<int64_t, 3>> last_totals_;  // per camera: published, render_ns, publish_ns
 };
 
 }  // namespace sim

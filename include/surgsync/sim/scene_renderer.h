@@ -1,9 +1,11 @@
 // Cheap renderer of one simulated camera: a tissue texture rendered once, each PSM drawn at the
 // projection of its kinematics at the capture time (a grey shaft line, then a filled disc of the
 // arm's marker colour centred exactly on the projected tool tip), the time-code stripe on top.
-// Each frame restores only the regions it drew into the same buffer last time.
+// Each frame restores only the regions last drawn into that same buffer (a few buffers may be
+// used in rotation: each keeps its own list).
 #pragma once
 #include <cstdint>
+#include <map>
 #include <vector>
 
 #include <opencv2/core.hpp>
@@ -32,19 +34,20 @@ cv::Mat makeTissueTexture(int width_px, int height_px, uint64_t seed);
 class SceneRenderer {
  public:
   SceneRenderer(const CameraModel& camera, std::vector<SceneTool> tools, uint64_t seed);
-  // Renders the frame captured at t_c_ns into frame (CV_8UC3, camera size). Pass the same buffer
-  // every time: only what changed is redrawn; a new buffer is filled completely.
+  // Renders the frame captured at t_c_ns into frame (CV_8UC3, camera size). Reuse buffers: only
+  // what changed is redrawn; a buffer never seen before is filled completely. Buffers are known
+  // by address: forget() one before freeing it, or a new buffer at that address is not redrawn.
   void render(int64_t t_c_ns, cv::Mat& frame);
+  void forget(const cv::Mat& frame) { dirty_by_buffer_.erase(frame.data); }
   const CameraModel& camera() const { return camera_; }
 
  private:
-  void markDirty(const cv::Rect& rect);
+  void markDirty(std::vector<cv::Rect>& dirty, const cv::Rect& rect) const;
 
   CameraModel camera_;
   std::vector<SceneTool> tools_;
   cv::Mat background_;
-  std::vector<cv::Rect> dirty_;
-  const uchar* last_buffer_ = nullptr;
+  std::map<const uchar*, std::vector<cv::Rect>> dirty_by_buffer_;
 };
 
 }  // namespace sim

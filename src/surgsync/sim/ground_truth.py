@@ -29,6 +29,8 @@ DEFAULT_TISSUE_DEPTH_M = 0.104  # config/sim.yaml dvrk_sim/tissue_depth_m
 # Colours of the tool-tip discs camera_sim draws (BGR; src/sim/scene_renderer.cpp). The tissue
 # texture never produces these exact values, so an exact-colour mask finds a disc.
 TIP_MARKER_COLOURS_BGR = {"PSM1": (255, 255, 0), "PSM2": (0, 255, 0), "PSM3": (255, 0, 255)}
+TIP_MARKER_RADIUS_M = 0.003  # disc radius: focal * this / depth, clamped to [4, 80] px
+TIP_MARKER_RADIUS_PX = (4, 80)
 
 
 class TimeCodeError(ValueError):
@@ -149,6 +151,16 @@ def true_tip_pixel(arm: str, t_ns: int, camera: Union[str, CameraCalibration] = 
     None when the tip is behind the camera. The pixel may lie outside the image."""
     model = load_camera(camera, config_dir, image_size) if isinstance(camera, str) else camera
     return model.project(true_tip_camera_m(arm, t_ns, model, seed=seed, config_dir=config_dir))
+
+
+def tip_marker_radius_px(arm: str, t_ns: int, camera: str = "left", *,
+                         seed: int = DEFAULT_SEED, image_size: Optional[Tuple[int, int]] = None,
+                         config_dir: Optional[str] = None) -> int:
+    """Radius of the disc camera_sim draws for the PSM's tip (as SceneRenderer computes it)."""
+    model = load_camera(camera, config_dir, image_size)
+    depth_m = true_tip_camera_m(arm, t_ns, model, seed=seed, config_dir=config_dir)[2]
+    radius = int(np.floor(float(model.camera_matrix[0, 0]) * TIP_MARKER_RADIUS_M / depth_m + 0.5))
+    return min(TIP_MARKER_RADIUS_PX[1], max(TIP_MARKER_RADIUS_PX[0], radius))
 
 
 def in_contact(arm: str, t_ns: int, *, tissue_depth_m: float = DEFAULT_TISSUE_DEPTH_M,

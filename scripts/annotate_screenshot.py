@@ -3,8 +3,8 @@
 
     python3 scripts/annotate_screenshot.py <clip> [--out docs/images/annotate.png] [--frame N]
 
-With --demo-labels (the default) a few labels are made through the window's own keyboard actions
-so that the timelines show something; nothing is saved (autosave is off and the clip is never
+Unless --no-demo-labels is given, a few ranges are labelled in memory (the editing model and the
+window's key actions) so that the timelines show something; nothing is saved (autosave is off and the clip is never
 written), so the clip on disk is left exactly as it was.
 """
 import argparse

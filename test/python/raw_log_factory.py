@@ -63,17 +63,31 @@ def camera_stamps(rate_hz, duration_s, offset_ns):
     return T0_NS + offset_ns + np.round(np.arange(count) * 1e9 / rate_hz).astype(np.int64)
 
 
-def write_video(raw, stem, stamps_ns, finalized=True):
+def frame_image(number):
+    return np.full((HEIGHT, WIDTH, 3), grey_level(number), dtype=np.uint8)
+
+
+def write_video(raw, stem, stamps_ns, finalized=True, codec="mjpeg"):
     video = bytearray()
     entries = []
+    writer = None
+    if codec == "ffv1":
+        writer = cv2.VideoWriter(str(raw / f"{stem}.mkv"), cv2.CAP_FFMPEG, cv2.VideoWriter_fourcc(*"FFV1"), 30.0,
+                                 (WIDTH, HEIGHT))
     for number, stamp in enumerate(stamps_ns):
-        image = np.full((HEIGHT, WIDTH, 3), grey_level(number), dtype=np.uint8)
-        ok, jpeg = cv2.imencode(".jpg", image, [cv2.IMWRITE_JPEG_QUALITY, 95])
-        assert ok
-        entries.append({"frame": number, "timestamp_ns": int(stamp), "receive_ns": int(stamp) + 3_000_000,
-                        "byte_offset": len(video), "byte_size": len(jpeg)})
-        video += jpeg.tobytes()
-    (raw / f"{stem}.mjpeg").write_bytes(bytes(video))
+        entry = {"frame": number, "timestamp_ns": int(stamp), "receive_ns": int(stamp) + 3_000_000}
+        if writer is not None:
+            writer.write(frame_image(number))
+        else:
+            ok, jpeg = cv2.imencode(".jpg", frame_image(number), [cv2.IMWRITE_JPEG_QUALITY, 95])
+            assert ok
+            entry.update(byte_offset=len(video), byte_size=len(jpeg))
+            video += jpeg.tobytes()
+        entries.append(entry)
+    if writer is not None:
+        writer.release()
+    else:
+        (raw / f"{stem}.mjpeg").write_bytes(bytes(video))
     timetable = raw / "meta" / f"{stem}_timetable.json"
     if finalized:
         timetable.write_text(json.dumps(entries))
@@ -81,7 +95,8 @@ def write_video(raw, stem, stamps_ns, finalized=True):
         timetable.write_text("".join(json.dumps(e) + "\n" for e in entries))
 
 
-def make_raw_log(root, duration_s=1.0, left_hz=30.0, kin_hz=1000.0, side=True, contact=True, clean=True):
+def make_raw_log(root, duration_s=1.0, left_hz=30.0, kin_hz=1000.0, side=True, contact=True, clean=True,
+                 codec="mjpeg"):
     """Write a raw log under root/offline_raw/0 and return its path."""
     raw = pathlib.Path(root) / "offline_raw" / "0"
     for folder in ("kin", "meta", "camera_info", "camera_calibration", "hand_eye_calibration"):
@@ -91,10 +106,11 @@ def make_raw_log(root, duration_s=1.0, left_hz=30.0, kin_hz=1000.0, side=True, c
     if side:
         cameras.append(("side", "side1", left_hz / 2, 5_000_000))
     for name, stem, rate, offset in cameras:
-        write_video(raw, stem, camera_stamps(rate, duration_s, offset), finalized=clean)
+        write_video(raw, stem, camera_stamps(rate, duration_s, offset), finalized=clean, codec=codec)
+        extension = ".mkv" if codec == "ffv1" else ".mjpeg"
         streams.append({"id": name, "topic": f"/{name}/image_raw", "kind": "image", "arm": "", "required": True,
-                        "clip_topic": name, "file": f"{stem}.mjpeg", "timetable": f"meta/{stem}_timetable.json",
-                        "codec": "mjpeg"})
+                        "clip_topic": name, "file": f"{stem}{extension}", "timetable": f"meta/{stem}_timetable.json",
+                        "codec": codec})
     kin_stamps = T0_NS - 50_000_000 + np.round(np.arange(int((duration_s + 0.1) * kin_hz)) * 1e9 / kin_hz
                                                 ).astype(np.int64)
     for arm in ARMS:

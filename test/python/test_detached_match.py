@@ -51,6 +51,31 @@ def test_each_frame_holds_the_image_its_stamp_names(tmp_path):
             assert abs(float(image.mean()) - factory.grey_level(number)) < 2.0
 
 
+def test_lossless_ffv1_log_gives_bit_exact_pngs(tmp_path):
+    raw = factory.make_raw_log(tmp_path, codec="ffv1")
+    result, _ = _run(raw, tmp_path)
+    assert errors(validate_clip(result.clip_dir)) == []
+    left_stamps = factory.camera_stamps(30.0, 1.0, 0)
+    for index in range(result.frames):
+        time_syn = _json(result.clip_dir / "time_syn" / f"{index}.json")
+        number = int(np.nonzero(left_stamps == time_syn["image_left_stamp"]["sec"] * 10**9
+                                + time_syn["image_left_stamp"]["nsec"])[0][0])
+        image = cv2.imread(str(result.clip_dir / "image" / "left" / f"{index}.png"))
+        np.testing.assert_array_equal(image, factory.frame_image(number))
+
+
+def test_ffv1_video_shorter_than_its_timetable_is_cut_after_a_crash(tmp_path):
+    raw = factory.make_raw_log(tmp_path, codec="ffv1", clean=False)
+    table = raw / "meta" / "right_timetable.json"
+    lines = table.read_text().splitlines()
+    extra = json.loads(lines[-1])
+    extra.update(frame=len(lines), timestamp_ns=extra["timestamp_ns"] + 33_333_333)
+    table.write_text("\n".join(lines + [json.dumps(extra)]) + "\n")  # listed, never muxed
+    result, _ = _run(raw, tmp_path)
+    assert any("right.mkv: the last 1 frame(s) listed in the timetable were not in the video" in line
+               for line in result.report["cut"])
+
+
 def test_interpolated_kinematics_are_exact_for_linear_motion(tmp_path):
     raw = factory.make_raw_log(tmp_path)
     result, _ = _run(raw, tmp_path)

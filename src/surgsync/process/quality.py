@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import dataclasses
+import logging
 import pathlib
 from typing import Any, Dict, Sequence, Tuple
 
@@ -16,9 +17,13 @@ from .errors import StageInputError
 from .stage import StagePlan
 
 NAME = "quality"
+#: The SurgSync paper's sharpness of suturing sequences (shared/reference/paper-figures.md), for context.
+PAPER_SHARPNESS = "modern endoscope 529.48 ± 23.77, stock dVRK-Si endoscope 16.93 ± 2.47"
 PREREQUISITES: Tuple[str, ...] = ()
 FRAMES_FILE = "sharpness.csv"
 SUMMARY_FILE = "summary.json"
+
+log = logging.getLogger("surgsync.process")
 
 
 def laplacian_variance(image: np.ndarray) -> float:
@@ -58,6 +63,8 @@ def plan(clip: RawClip, config: Dict[str, Any], out_dir: pathlib.Path) -> StageP
         tmp.replace(out_dir / FRAMES_FILE)
         summary = {camera: summarize([results[i][camera] for i in indices]) for camera in cameras}
         write_summary(out_dir, SUMMARY_FILE, summary)
+        log.info("%s: sharpness (Laplacian variance) %s (paper: %s)", clip.path,
+                 ", ".join(f"{c} {v['mean']:.2f} ± {v['std']:.2f}" for c, v in summary.items()), PAPER_SHARPNESS)
         return summary
 
     return StagePlan(function=quality_frame, context=_Context(clip.path, cameras), tasks=clip.indices, finish=finish)

@@ -185,3 +185,21 @@ def test_readme_section_lists_every_shortcut_and_option():
     for name, default in load_defaults(DEFAULTS_PATH).items():
         assert f"| `--{name.replace('_', '-')}` | `{json.dumps(default)}` |" in section, name
     assert "docs/images/annotate.png" in section
+
+
+def test_missing_folder_and_null_records_are_reported(tmp_path):
+    clip = write_clip(tmp_path, frames=4)
+    for path in (clip / "annotation/step").iterdir():
+        path.unlink()
+    (clip / "annotation/step").rmdir()
+    (clip / "annotation/contact_detection/2.json").write_text("null")
+    store = AnnotationStore.load(clip, VOCABULARY)
+    assert [str(p) for p in store.problems] == [
+        "annotation/contact_detection: 1 malformed (2.json: must be an object {\"PSM1\": 0|1, \"PSM2\": 0|1})",
+        "annotation/step: 4 missing (the folder annotation/step/ does not exist)"]
+    store.start_empty("step")
+    store.document.set_label(PHASE_TRACK, 0, 3, "4")   # phase labels were readable
+    store.document.set_label(STEP_TRACK, 1, 1, "41")
+    assert store.save() == {"phase": 4, "step": 4}
+    assert [RawClip(clip).step(i) for i in range(4)] == [None, "41", None, None]
+    assert (clip / "annotation/contact_detection/2.json").read_text() == "null"

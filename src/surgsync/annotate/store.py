@@ -34,17 +34,18 @@ class LoadProblem:
     folder: str
     missing: Tuple[int, ...]
     malformed: Tuple[int, ...]
-    details: Tuple[str, ...]   # the first few messages, "<file>: <reason>"
+    details: Tuple[str, ...] = ()   # the first few per-file messages, "<i>.json: <reason>"
+    note: str = ""                  # instead of details: what is wrong with the whole kind
 
     def __str__(self) -> str:
-        parts = []
-        if self.missing:
-            parts.append(f"{len(self.missing)} missing")
-        if self.malformed:
-            parts.append(f"{len(self.malformed)} malformed")
-        more = len(self.missing) + len(self.malformed) - len(self.details)
-        listed = "; ".join(self.details) + (f"; and {more} more" if more > 0 else "")
-        return f"{self.folder}: {' and '.join(parts)} ({listed})" if parts else f"{self.folder}: {listed}"
+        counts = " and ".join(f"{len(frames)} {what}" for frames, what in
+                              ((self.missing, "missing"), (self.malformed, "malformed")) if frames)
+        if self.note:
+            listed = self.note
+        else:
+            more = len(self.missing) + len(self.malformed) - len(self.details)
+            listed = "; ".join(self.details) + (f"; and {more} more" if more > 0 else "")
+        return f"{self.folder}: {counts} ({listed})" if counts else f"{self.folder}: {listed}"
 
     @property
     def frames(self) -> Tuple[int, ...]:
@@ -56,16 +57,21 @@ def _read_label_file(clip: RawClip, label_file: LabelFile, frame_count: int):
     columns = [list(label_file.empty[i:i + 1]) * frame_count for i in range(len(label_file.tracks))]
     missing, malformed, details = [], [], []
     folder = clip.path / label_file.folder
+    if not folder.is_dir():
+        if label_file.optional:
+            return columns, None
+        return columns, LoadProblem(label_file.kind, label_file.folder, tuple(range(frame_count)), (),
+                                    note=f"the folder {label_file.folder}/ does not exist")
     for frame in range(frame_count):
         path = folder / f"{frame}.json"
-        try:
-            record = read_json(path) if path.exists() else None
-            if record is None and not label_file.optional:
+        if not path.exists():
+            if not label_file.optional:
                 missing.append(frame)
                 if len(details) < LISTED_PROBLEMS:
                     details.append(f"{frame}.json is missing")
-                continue
-            values = label_file.parse(record) if record is not None else label_file.empty
+            continue
+        try:
+            values = label_file.parse(read_json(path))
         except (OSError, ValueError, ClipError) as err:   # bad JSON, or a record the format forbids
             malformed.append(frame)
             if len(details) < LISTED_PROBLEMS:
@@ -129,10 +135,10 @@ class AnnotationStore:
         try:
             meta = parse_meta(read_json(meta_path))
         except FileNotFoundError:
-            problems.append(LoadProblem(META_KIND, schema.META_FILE, (), (), ("the file is missing",)))
+            problems.append(LoadProblem(META_KIND, schema.META_FILE, (), (), note="the file is missing"))
             editable[META_KIND] = False
         except (OSError, ValueError, ClipError) as err:
-            problems.append(LoadProblem(META_KIND, schema.META_FILE, (), (), (str(err),)))
+            problems.append(LoadProblem(META_KIND, schema.META_FILE, (), (), note=str(err)))
             editable[META_KIND] = False
         document = AnnotationDocument(frame_count, vocabulary, values, meta, editable)
         return cls(clip, document, problems)

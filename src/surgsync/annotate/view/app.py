@@ -10,6 +10,7 @@ import signal
 import sys
 from typing import Optional, Sequence
 
+from surgsync.clip import schema
 from surgsync.clip.errors import ClipError
 from surgsync.params import ParamError
 
@@ -45,6 +46,10 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     except ImportError as err:
         print(f"annotate.py: PyQt5 is missing ({err}); install python3-pyqt5", file=sys.stderr)
         return 2
+    if store.clip.in_progress:
+        print(f"annotate.py: warning: {store.clip.path} is still being recorded or was cut short "
+              f"({schema.IN_PROGRESS_MARKER} is present); frames written after opening are not shown",
+              file=sys.stderr)
     for problem in store.problems:
         print(f"annotate.py: {problem} (shown read-only until started empty)", file=sys.stderr)
     app = QtWidgets.QApplication.instance() or QtWidgets.QApplication([sys.argv[0]])

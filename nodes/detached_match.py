@@ -4,7 +4,6 @@
 Matches an offline raw log (raw_logger) into a raw clip, offline variant. Logic: surgsync.detached_match.
 """
 import argparse
-import json
 import pathlib
 import sys
 

@@ -8,7 +8,7 @@ side frames, per kinematic topic the k closest samples and, with interpolation, 
 the reference stamp (linear; slerp for orientations), contact held. A grid time that selects the
 same left frame as the previous one is skipped, so left stamps strictly increase.
 
-``plan_match`` is pure (numbers in, numbers out); ``run_match`` does the I/O: frames are decoded
+``plan_match`` and ``plan_frame`` are pure (numbers in, numbers out); ``run_match`` does the I/O: frames are decoded
 once, PNGs are encoded in worker processes with a bounded number of frames in flight, and a re-run
 resumes an unfinished clip of the same raw log and options.
 """
@@ -32,7 +32,7 @@ from . import matching
 from .clip import schema
 from .clip.errors import ClipError
 from .clip.io import atomic_write_json
-from .clip.writer import ClipWriter, encode_png, next_clip_dir
+from .clip.writer import ClipWriter, next_clip_dir
 from .raw_recording import CameraStream, KinStream, RawRecording, read_mjpeg_frame
 from .rawlog import KinMessageType, RawLogError
 
@@ -97,12 +97,18 @@ class FramePlan:
 
 @dataclasses.dataclass(frozen=True)
 class MatchPlan:
+    """The selected left frames; each frame's matches are computed on demand (bounded memory)."""
+
     fps: float
     start_ns: int
     end_ns: int
     grid_points: int
-    frames: List[FramePlan]
+    grid_ns: np.ndarray  # the grid time that selected each frame
+    left_frames: np.ndarray  # frame numbers in the left video, strictly increasing
     skipped_duplicates: int
+
+    def __len__(self) -> int:
+        return int(self.left_frames.shape[0])
 
 
 def _nearest_within(stamps_ns: np.ndarray, t_ns: int) -> Optional[int]:
@@ -130,6 +136,7 @@ def match_topic(stream: KinStream, t_ns: int, k: int, interpolate: str) -> Optio
 
 
 def plan_match(recording: RawRecording, options: MatchOptions) -> MatchPlan:
+    """The reference timeline and the left frame each grid time selects."""
     spans = recording.spans_ns()
     window = matching.overlap(list(spans.values()))
     if window is None:
@@ -149,40 +156,41 @@ def plan_match(recording: RawRecording, options: MatchOptions) -> MatchPlan:
     if last_in <= first_in or not len(grid):
         raise MatchError("no left frame lies inside the overlap of all streams: nothing to match")
     left_frames = first_in + matching.closest_indices(left.stamps_ns[first_in:last_in], grid)
-    frames: List[FramePlan] = []
-    previous_left = -1
-    skipped = 0
-    for grid_ns, left_frame in zip(grid.tolist(), left_frames.tolist()):
-        if left_frame == previous_left:
-            skipped += 1
+    # A grid time that selects the same left frame as the one before adds nothing (and left stamps
+    # must strictly increase in a clip).
+    keep = np.concatenate([[True], np.diff(left_frames) > 0])
+    return MatchPlan(fps=fps, start_ns=window[0], end_ns=window[1], grid_points=len(grid), grid_ns=grid[keep],
+                     left_frames=left_frames[keep], skipped_duplicates=int(np.count_nonzero(~keep)))
+
+
+def plan_frame(recording: RawRecording, plan: MatchPlan, options: MatchOptions, index: int) -> FramePlan:
+    """Every match of clip frame ``index``: its left frame's stamp is the reference."""
+    left = recording.cameras["left"]
+    left_frame = int(plan.left_frames[index])
+    reference_ns = int(left.stamps_ns[left_frame])
+    picked = {"left": left_frame}
+    picked_stamps = {"left": reference_ns}
+    for name, camera in recording.cameras.items():
+        if name == "left":
             continue
-        previous_left = left_frame
-        reference_ns = int(left.stamps_ns[left_frame])
-        picked = {"left": left_frame}
-        picked_stamps = {"left": reference_ns}
-        for name, camera in recording.cameras.items():
-            if name == "left":
-                continue
-            index = _nearest_within(camera.stamps_ns, reference_ns)
-            if index is not None:
-                picked[name] = index
-                picked_stamps[name] = int(camera.stamps_ns[index])
-        topics = {}
-        for stream in recording.kinematics:
-            result = match_topic(stream, reference_ns, options.k, options.interpolate)
-            if result is not None:
-                topics[(stream.arm, stream.clip_topic)] = result
-        contact, contact_stamps = {}, {}
-        for arm, stream in recording.contacts.items():
-            held = matching.held_index(stream.stamps_ns, reference_ns)
-            if held is not None:
-                contact[arm] = int(stream.log.values[held][0] >= 0.5)
-                contact_stamps[arm] = int(stream.stamps_ns[held])
-        frames.append(FramePlan(index=len(frames), grid_ns=grid_ns, reference_ns=reference_ns, frames=picked,
-                                frame_stamps_ns=picked_stamps, topics=topics, contact=contact,
-                                contact_stamps_ns=contact_stamps))
-    return MatchPlan(fps=fps, start_ns=window[0], end_ns=window[1], grid_points=len(grid), frames=frames,
-                     skipped_duplicates=skipped)
+        number = _nearest_within(camera.stamps_ns, reference_ns)
+        if number is not None:
+            picked[name] = number
+            picked_stamps[name] = int(camera.stamps_ns[number])
+    topics = {}
+    for stream in recording.kinematics:
+        result = match_topic(stream, reference_ns, options.k, options.interpolate)
+        if result is not None:
+            topics[(stream.arm, stream.clip_topic)] = result
+    contact, contact_stamps = {}, {}
+    for arm, stream in recording.contacts.items():
+        held = matching.held_index(stream.stamps_ns, reference_ns)
+        if held is not None:
+            contact[arm] = int(stream.log.values[held][0] >= 0.5)
+            contact_stamps[arm] = int(stream.stamps_ns[held])
+    return FramePlan(index=index, grid_ns=int(plan.grid_ns[index]), reference_ns=reference_ns, frames=picked,
+                     frame_stamps_ns=picked_stamps, topics=topics, contact=contact,
+                     contact_stamps_ns=contact_stamps)
 
 
 # --- per-frame records --------------------------------------------------------------------------
@@ -249,26 +257,32 @@ def frame_records(recording: RawRecording, frame: FramePlan, rates_hz: Dict[str,
     return {"kinematics": kinematics, "time_syn": time_syn, "contact": dict(frame.contact)}
 
 
-def latency_statistics(plan: MatchPlan) -> dict:
+class LatencyStatistics:
     """|stamp - reference| per topic over every frame and each of the k closest samples, in ms."""
-    per_topic: Dict[str, List[int]] = {}
-    for frame in plan.frames:
+
+    def __init__(self):
+        self._deltas_ns: Dict[str, List[int]] = {}
+
+    def add(self, frame: FramePlan) -> None:
         for name, stamp in frame.frame_stamps_ns.items():
             if name != "left":
-                per_topic.setdefault(f"image/{name}", []).append(abs(stamp - frame.reference_ns))
+                self._deltas_ns.setdefault(f"image/{name}", []).append(abs(stamp - frame.reference_ns))
         for (arm, topic), match in frame.topics.items():
-            per_topic.setdefault(f"{arm}/{topic}", []).extend(abs(s - frame.reference_ns) for s in match.k_closest_ns)
+            self._deltas_ns.setdefault(f"{arm}/{topic}", []).extend(
+                abs(s - frame.reference_ns) for s in match.k_closest_ns)
 
-    def summary(deltas_ns: List[int]) -> dict:
+    @staticmethod
+    def _summary(deltas_ns) -> dict:
         values_ms = np.asarray(deltas_ns, dtype=float) / 1e6
         return {"count": int(values_ms.size), "mean_ms": float(values_ms.mean()), "std_ms": float(values_ms.std()),
                 "median_ms": float(np.median(values_ms)), "max_ms": float(values_ms.max())}
 
-    out = {topic: summary(deltas) for topic, deltas in sorted(per_topic.items()) if deltas}
-    every = [d for topic, deltas in per_topic.items() if not topic.startswith("image/") for d in deltas]
-    if every:
-        out["all_kinematic_topics"] = summary(every)
-    return out
+    def summary(self) -> dict:
+        out = {topic: self._summary(deltas) for topic, deltas in sorted(self._deltas_ns.items()) if deltas}
+        kinematic = [np.asarray(d) for t, d in self._deltas_ns.items() if not t.startswith("image/") and d]
+        if kinematic:
+            out["all_kinematic_topics"] = self._summary(np.concatenate(kinematic))
+        return out
 
 
 # --- output ------------------------------------------------------------------------------------
@@ -384,8 +398,6 @@ def run_match(raw_dir, data_root, options: MatchOptions,
     for stream_id in recording.empty_streams:
         log(f"warning: {stream_id} recorded nothing; it is absent from the clip")
     plan = plan_match(recording, options)
-    if not plan.frames:
-        raise MatchError("the overlap of the streams holds no left frame: nothing to match")
     data_root = pathlib.Path(data_root)
     clip_dir = _find_resumable(data_root, raw_dir, options)
     resumed = clip_dir is not None
@@ -401,20 +413,25 @@ def run_match(raw_dir, data_root, options: MatchOptions,
     hand_eye = sorted((recording.path / "hand_eye_calibration").glob("*.json"))
     writer.copy_hand_eye(hand_eye)
     done = writer.complete_frames()
-    todo = [frame for frame in plan.frames if frame.index not in done]
+    resumed_frames = len(done & set(range(len(plan))))
     if resumed:
-        log(f"resuming {clip_dir}: {len(plan.frames) - len(todo)} of {len(plan.frames)} frames already written")
+        log(f"resuming {clip_dir}: {resumed_frames} of {len(plan)} frames already written")
     rates = arm_rates_hz(recording)
     decoders = {name: _SequentialDecoder(camera) for name, camera in recording.cameras.items()
                 if camera.codec != "mjpeg"}
+    latency = LatencyStatistics()
     in_flight_limit = 2 * options.workers  # bounded memory: at most this many frames' images queued
-    completed = len(plan.frames) - len(todo)
-    context = multiprocessing.get_context("fork")
+    completed = resumed_frames
     _WORKER["writer"] = writer
+    context = multiprocessing.get_context("fork")
     with concurrent.futures.ProcessPoolExecutor(options.workers, mp_context=context,
                                                 initializer=_worker_init) as pool:
         pending = set()
-        for frame in todo:
+        for index in range(len(plan)):
+            frame = plan_frame(recording, plan, options, index)
+            latency.add(frame)
+            if index in done:
+                continue
             images = {}
             for name, number in frame.frames.items():
                 camera = recording.cameras[name]
@@ -424,34 +441,33 @@ def run_match(raw_dir, data_root, options: MatchOptions,
                                     int(table.byte_sizes[number]))
                 else:
                     images[name] = decoders[name].frame(number)
-            pending.add(pool.submit(_worker_write, frame.index, frame_records(recording, frame, rates), images))
+            pending.add(pool.submit(_worker_write, index, frame_records(recording, frame, rates), images))
             if len(pending) >= in_flight_limit:
                 finished, pending = concurrent.futures.wait(pending, return_when=concurrent.futures.FIRST_COMPLETED)
                 completed += _collect(finished)
                 if progress:
-                    progress(completed, len(plan.frames))
+                    progress(completed, len(plan))
         for future in concurrent.futures.as_completed(pending):
             completed += _collect([future])
             if progress:
-                progress(completed, len(plan.frames))
+                progress(completed, len(plan))
     elapsed_s = time.monotonic() - started
     recorded_s = (plan.end_ns - plan.start_ns) / 1e9
     report = {
         "raw_dir": str(raw_dir), "clip_dir": str(clip_dir), "options": options.identity(),
-        "fps": plan.fps, "frames": len(plan.frames), "grid_points": plan.grid_points,
+        "fps": plan.fps, "frames": len(plan), "grid_points": plan.grid_points,
         "skipped_duplicate_left_frames": plan.skipped_duplicates,
         "window": {"start_ns": plan.start_ns, "end_ns": plan.end_ns, "duration_s": recorded_s},
         "cut": recording.notes, "clean_stop": recording.clean_stop, "empty_streams": recording.empty_streams,
         "contact_sensors": sorted(recording.contacts), "calibration_from": calibration,
         "hand_eye_files": [p.name for p in hand_eye],
-        "latency": latency_statistics(plan),
+        "latency": latency.summary(),
         "elapsed_s": elapsed_s, "elapsed_per_recorded_s": elapsed_s / recorded_s if recorded_s > 0 else None,
-        "resumed_frames": len(plan.frames) - len(todo), "workers": options.workers,
+        "resumed_frames": resumed_frames, "workers": options.workers,
     }
     atomic_write_json(clip_dir / REPORT_FILE, report)
     writer.finalize(_clip_meta(recording))
-    return MatchResult(clip_dir=clip_dir, frames=len(plan.frames), resumed_frames=len(plan.frames) - len(todo),
-                       report=report)
+    return MatchResult(clip_dir=clip_dir, frames=len(plan), resumed_frames=resumed_frames, report=report)
 
 
 def _collect(futures) -> int:

@@ -20,6 +20,7 @@ KIN_LOG_VERSIONS = (1,)
 _FIXED_HEADER = struct.Struct("<8sHHHHII4I")  # 40 bytes, see the format document
 _MAX_GROUPS = 4
 _RECORD_STAMP_BYTES = 16
+_MAX_HEADER_BYTES = 40 + 65535  # fixed part + the longest topic name a uint16 header size allows
 
 
 class RawLogError(Exception):
@@ -49,9 +50,9 @@ class KinLog:
     topic: str
     message_type: KinMessageType
     group_counts: Tuple[int, ...]
-    stamps_ns: np.ndarray  # int64, shape (N,)
-    receive_ns: np.ndarray  # int64, shape (N,)
-    values: np.ndarray  # float64, shape (N, sum(group_counts))
+    stamps_ns: np.ndarray  # int64, shape (N,), in memory (searched on every match)
+    receive_ns: np.ndarray  # int64, shape (N,), memory-mapped
+    values: np.ndarray  # float64, shape (N, sum(group_counts)), memory-mapped (read-only)
     truncated_bytes: int  # bytes of a partial last record that were dropped (0 if clean)
 
     def group(self, name: str) -> np.ndarray:
@@ -94,10 +95,15 @@ def _record_dtype(value_count: int) -> np.dtype:
 
 
 def read_kin_log(path: pathlib.Path) -> KinLog:
-    """Reads and checks a kinematic log; a truncated last record is dropped and counted."""
+    """Reads and checks a kinematic log; a truncated last record is dropped and counted.
+
+    The records are memory-mapped, not loaded: hours of 1 kHz logs cost address space, not RAM.
+    """
     path = pathlib.Path(path)
     try:
-        data = path.read_bytes()
+        file_size = path.stat().st_size
+        with open(path, "rb") as handle:
+            data = handle.read(_MAX_HEADER_BYTES)
     except OSError as err:
         raise RawLogError(f"{path}: cannot read kinematic log ({err.strerror})") from err
     if len(data) < _FIXED_HEADER.size:
@@ -127,20 +133,22 @@ def read_kin_log(path: pathlib.Path) -> KinLog:
                           f"{value_count} values)")
     if header_bytes % 8 or header_bytes < _FIXED_HEADER.size + name_length or header_bytes > len(data):
         raise RawLogError(f"{path}: corrupt header (header size {header_bytes}, topic name length "
-                          f"{name_length}, file size {len(data)})")
+                          f"{name_length}, file size {file_size})")
     name_start = _FIXED_HEADER.size
     try:
         topic = data[name_start:name_start + name_length].decode("utf-8")
     except UnicodeDecodeError as err:
         raise RawLogError(f"{path}: corrupt header (topic name is not UTF-8)") from err
-    body = len(data) - header_bytes
-    record_count, truncated_bytes = divmod(body, record_bytes)
-    records = np.frombuffer(data, dtype=_record_dtype(value_count), count=record_count,
-                            offset=header_bytes)
+    record_count, truncated_bytes = divmod(file_size - header_bytes, record_bytes)
+    dtype = _record_dtype(value_count)
+    if record_count:
+        records = np.memmap(path, dtype=dtype, mode="r", offset=header_bytes, shape=(record_count,))
+    else:
+        records = np.zeros(0, dtype=dtype)
     return KinLog(path=path, topic=topic, message_type=message_type, group_counts=group_counts,
-                  stamps_ns=records["stamp_ns"].astype(np.int64),
-                  receive_ns=records["receive_ns"].astype(np.int64),
-                  values=records["values"].astype(np.float64).reshape(record_count, value_count),
+                  stamps_ns=np.ascontiguousarray(records["stamp_ns"], dtype=np.int64),
+                  receive_ns=records["receive_ns"],
+                  values=records["values"].reshape(record_count, value_count),
                   truncated_bytes=truncated_bytes)
 
 

@@ -1,0 +1,83 @@
+#!/usr/bin/env python3
+"""bench/run.py [--quick] [--scenario NAME ...] [--recorder online|offline|rosbag ...] [--duration S]
+
+Records every scenario of bench/scenarios.yaml with each recorder against the simulator, prints one
+table and writes bench/results/<date>.md and .json. Needs a sourced, built workspace (make bench
+does both). Logic: surgsync.bench.
+"""
+import argparse
+import datetime
+import pathlib
+import subprocess
+import sys
+import tempfile
+
+from surgsync.bench.errors import BenchError
+from surgsync.bench.report import main_table
+from surgsync.bench.scenarios import RECORDERS, load_config
+from surgsync.bench.session import Scripts, run_bench
+
+BENCH_DIR = pathlib.Path(__file__).resolve().parent
+DEFAULT_PORT = 11850  # the benchmark's master ports: 11850 + scenario position (bench range 11811-11899)
+
+
+def parse_args(argv):
+    parser = argparse.ArgumentParser(prog="bench/run.py", description=__doc__.splitlines()[2])
+    parser.add_argument("--config", type=pathlib.Path, default=BENCH_DIR / "scenarios.yaml", help="scenario table")
+    parser.add_argument("--quick", action="store_true", help="short durations (development); results as <date>-quick")
+    parser.add_argument("--duration", type=float, default=None, help="recorded seconds per run (overrides the table)")
+    parser.add_argument("--scenario", action="append", default=None, help="only this scenario (repeatable)")
+    parser.add_argument("--recorder", action="append", choices=RECORDERS, default=None,
+                        help="only this recorder (repeatable; default all)")
+    parser.add_argument("--port", type=int, default=DEFAULT_PORT, help="first roscore port (one per scenario)")
+    parser.add_argument("--work-dir", type=pathlib.Path, default=None,
+                        help="where recordings go while they are analysed (default: a temporary folder)")
+    parser.add_argument("--keep-data", action="store_true", help="keep the recordings (bags reach gigabytes)")
+    parser.add_argument("--results-dir", type=pathlib.Path, default=BENCH_DIR / "results")
+    return parser.parse_args(argv)
+
+
+def git_commit() -> str:
+    try:
+        out = subprocess.run(["git", "-C", str(BENCH_DIR), "describe", "--always", "--dirty"],
+                             capture_output=True, text=True, check=True)
+        return out.stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+
+
+def main(argv=None) -> int:
+    args = parse_args(sys.argv[1:] if argv is None else argv)
+    try:
+        config = load_config(args.config, quick=args.quick, duration_s=args.duration)
+        if args.scenario:
+            config = config.select(args.scenario)
+        recorders = [r for r in RECORDERS if not args.recorder or r in args.recorder]
+        date = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d")
+        stem = f"{date}-quick" if args.quick else date
+        command = "bench/run.py " + " ".join(sys.argv[1:] if argv is None else argv)
+        with tempfile.TemporaryDirectory(prefix="surgsync-bench-") as tmp:
+            work_root = args.work_dir or pathlib.Path(tmp)
+            document = run_bench(config, recorders, work_root, args.port, args.results_dir, stem, command.strip(),
+                                 git_commit(),
+                                 Scripts(BENCH_DIR.parent / "nodes" / "detached_match.py", BENCH_DIR / "bag_stamps.py"),
+                                 keep_data=args.keep_data,
+                                 log=lambda line: print(line, flush=True))
+    except BenchError as err:
+        print(f"bench: error: {err}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("bench: interrupted; every process it started was stopped", file=sys.stderr)
+        return 130
+    print()
+    print(main_table(document["results"]))
+    print(f"\nbench: written {args.results_dir / stem}.md and .json")
+    failed = [f"{s}/{r}" for s, by in document["results"].items() for r, v in by.items() if "error" in v]
+    if failed:
+        print(f"bench: failed runs: {', '.join(failed)}", file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

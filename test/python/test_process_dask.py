@@ -8,6 +8,8 @@ from surgsync.process.errors import ProcessError
 from surgsync.process.executor import run_cluster
 
 distributed = pytest.importorskip("distributed", reason="python3-distributed is not installed")
+# tornado 6.2 under distributed 2022.12 (Debian 12) warns about its own event-loop set-up
+pytestmark = pytest.mark.filterwarnings("ignore:make_current is deprecated:DeprecationWarning")
 
 
 @pytest.fixture(scope="module")

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <deque>
 #include <filesystem>
 
 #include <opencv2/core/version.hpp>
@@ -146,9 +147,11 @@ bool OnlineRecorder::start() {
 
 void OnlineRecorder::onSample(const StreamSpec& spec, recorder::Sample&& sample) {
   const int64_t stamp_ns = recorder::stampOf(sample);
+  const int64_t receive_ns = recorder::receiveTimeOf(sample);
   bool accepted = false;
   {
     std::lock_guard<std::mutex> lock(policy_mutex_);
+    latest_receive_ns_ = std::max(latest_receive_ns_, receive_ns);
     accepted = policy_->add(static_cast<size_t>(spec.index), stamp_ns, std::move(sample));
   }
   if (!accepted && stamp_ns == 0) {
@@ -164,23 +167,33 @@ void OnlineRecorder::onCameraInfo(const StreamSpec& spec, const recorder::Camera
 }
 
 void OnlineRecorder::syncLoop() {
-  auto last_rate_time = std::chrono::steady_clock::now();
-  std::map<std::string, uint64_t> last_added;
+  // Snapshots of each arm's measured_js sample count over the last second give the observed
+  // publishing rate (measured_frequency); available after kMinRateWindow.
+  constexpr std::chrono::milliseconds kMinRateWindow(50);
+  using Clock = std::chrono::steady_clock;
+  std::deque<std::pair<Clock::time_point, std::map<std::string, uint64_t>>> snapshots;
   while (sync_running_) {
     std::vector<Policy::Match> matches;
     {
       std::lock_guard<std::mutex> lock(policy_mutex_);
-      matches = policy_->process(nowNs());
-      // The arms' observed publishing rate (measured_frequency), over the last second.
-      const auto now = std::chrono::steady_clock::now();
-      const double elapsed_s = std::chrono::duration<double>(now - last_rate_time).count();
-      if (elapsed_s >= 1.0) {
-        for (const auto& [arm, stream] : measured_js_stream_) {
-          const uint64_t added = policy_->stats().streams[stream].added;
-          measured_frequency_hz_[arm] = static_cast<double>(added - last_added[arm]) / elapsed_s;
-          last_added[arm] = added;
+      // The policy's clock is the arrival time of the newest message delivered so far, not the
+      // wall clock: when the process stalls (loaded machine), messages wait in the subscriber
+      // queues and no reference is decided before they have been handed over.
+      matches = policy_->process(latest_receive_ns_);
+      const Clock::time_point now = Clock::now();
+      std::map<std::string, uint64_t> added;
+      for (const auto& [arm, stream] : measured_js_stream_) {
+        added[arm] = policy_->stats().streams[stream].added;
+      }
+      snapshots.emplace_back(now, added);
+      while (now - snapshots.front().first > std::chrono::seconds(1)) snapshots.pop_front();
+      const auto window = now - snapshots.front().first;
+      if (window >= kMinRateWindow) {
+        const double window_s = std::chrono::duration<double>(window).count();
+        for (const auto& [arm, count] : added) {
+          measured_frequency_hz_[arm] =
+              static_cast<double>(count - snapshots.front().second[arm]) / window_s;
         }
-        last_rate_time = now;
       }
     }
     emit(std::move(matches));
@@ -319,7 +332,8 @@ void OnlineRecorder::stopAndFinalize(const std::string& reason) {
   }
   emit(std::move(rest));
   // 3. Drain: every queued packet is written.
-  ROS_INFO("online_recorder: writing the %zu queued packets", queue_->size());
+  queued_at_stop_ = queue_->size();
+  ROS_INFO("online_recorder: writing the %zu queued packets", queued_at_stop_);
   queue_->close();
   for (std::thread& writer : writers_) writer.join();
   writers_.clear();
@@ -490,6 +504,7 @@ nlohmann::json OnlineRecorder::buildReport(const std::string& stop_reason, int64
       {"references_received", stats.references},
       {"packets_admitted", stats.admitted},
       {"packets_written", frames.size()},
+      {"queued_at_stop", queued_at_stop_},
       {"frames", frames.size()},
       {"bytes_written", bytes_written_},
       {"non_finite_values_written_as_0", non_finite_values_},
@@ -500,6 +515,7 @@ nlohmann::json OnlineRecorder::buildReport(const std::string& stop_reason, int64
         {"write_failed", write_failures_},
         {"reference_out_of_order", stats.out_of_order_references},
         {"reference_after_cutoff", stats.after_cutoff},
+        {"reference_before_stream_start", stats.before_start},
         {"reference_evicted", stats.streams[0].evicted},
         {"zero_stamps", zero_stamps}}},
       {"optional_absent", optional_absent},

@@ -52,6 +52,16 @@ std::vector<std::string> readListParam(const ros::NodeHandle& nh, const std::str
   return fallback;
 }
 
+// A text parameter; an integer is accepted too (roslaunch turns value="7" into an int).
+std::string readTextParam(const ros::NodeHandle& nh, const std::string& name,
+                          const std::string& fallback) {
+  XmlRpc::XmlRpcValue value;
+  if (!nh.getParam(name, value)) return fallback;
+  if (value.getType() == XmlRpc::XmlRpcValue::TypeString) return static_cast<std::string>(value);
+  if (value.getType() == XmlRpc::XmlRpcValue::TypeInt) return std::to_string(static_cast<int>(value));
+  return fallback;
+}
+
 // `tools` as a dict {PSM1: name} or a string "PSM1:name PSM2:name".
 std::map<std::string, std::string> readToolsParam(const ros::NodeHandle& nh, std::string* error) {
   std::map<std::string, std::string> tools;
@@ -192,7 +202,7 @@ bool readRecorderConfig(const ros::NodeHandle& nh, RecorderConfig* config, std::
   }
   nh.param<std::string>("data_root", c.data_root, c.data_root);
   c.data_root = expandHome(c.data_root);
-  nh.param<std::string>("user_id", c.meta.user_id, c.meta.user_id);
+  c.meta.user_id = readTextParam(nh, "user_id", c.meta.user_id);
   nh.param<std::string>("skill_level", c.meta.skill_level, c.meta.skill_level);
   nh.param<std::string>("case_type", c.meta.case_type, c.meta.case_type);
   nh.param<std::string>("task", c.meta.task, c.meta.task);

@@ -22,10 +22,10 @@ struct SubscriberSet::Counters {
 
 namespace {
 
-// Subscriber queue lengths: about one second of a 1 kHz dVRK stream; images are large, so only a
-// few are queued (the recorder hands them over at once).
-constexpr uint32_t kKinematicQueue = 1000;
-constexpr uint32_t kImageQueue = 4;
+// Subscriber queue lengths: 5 s of a 1 kHz dVRK stream, so that a process stalled by a loaded
+// machine loses nothing; images are large, so only a few are queued (handed over at once).
+constexpr uint32_t kKinematicQueue = 5000;
+constexpr uint32_t kImageQueue = 8;
 constexpr uint32_t kSmallQueue = 10;
 
 int64_t receiptNs(const ros::Time& receipt) { return rosTimeToNs(receipt); }

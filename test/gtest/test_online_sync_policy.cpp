@@ -56,7 +56,8 @@ TEST(NearestSyncPolicy, DecidesAtTheDeadlineWhenNothingFollows) {
 }
 
 // ref:    R
-// a:      a at exactly -10 ms (admitted), b at +10 ms + 1 ns (too late), c at -10 ms - 1 ns
+// a:      a at exactly -10 ms (admitted); nearest at +10 ms + 1 ns (too late); at -10 ms - 1 ns
+//         (too early)
 TEST(NearestSyncPolicy, ToleranceEdgesAreInclusive) {
   {
     Policy policy = twoStreams();
@@ -69,6 +70,7 @@ TEST(NearestSyncPolicy, ToleranceEdgesAreInclusive) {
   }
   {
     Policy policy = twoStreams();
+    policy.add(1, at(80), 0);  // a was already publishing
     policy.add(0, at(100), 0);
     policy.add(1, at(110) + 1, 1);
     EXPECT_TRUE(policy.process(at(111)).empty());
@@ -219,4 +221,22 @@ TEST(NearestSyncPolicy, BuffersAreBoundedByTimeSpan) {
 TEST(NearestSyncPolicy, RejectsNonPositiveTolerance) {
   EXPECT_THROW(Policy({{"left", true, StreamMode::kNearest, 0}}, msToNs(1000), 0),
                std::invalid_argument);
+}
+
+// ref:    R1 ..... R2
+// a:      ....a1 ... a2     a's first sample comes after R1: a was not connected at R1, so a
+//                           sample nearer to R1 may have been missed. R1 is discarded (counted
+//                           as before_start), R2 is matched.
+TEST(NearestSyncPolicy, ReferencesBeforeAStreamStartedAreNotMatched) {
+  Policy policy = twoStreams();
+  policy.add(0, at(100), 0);
+  policy.add(1, at(102), 1);
+  policy.add(0, at(110), 0);
+  policy.add(1, at(112), 2);
+  auto matches = policy.process(at(112));
+  ASSERT_EQ(matches.size(), 1u);
+  EXPECT_EQ(matches[0].reference_ns, at(110));
+  EXPECT_EQ(matches[0].samples[1]->payload, 2);
+  EXPECT_EQ(policy.stats().before_start, 1u);
+  EXPECT_EQ(policy.stats().dropped, 0u);
 }

@@ -63,6 +63,9 @@ struct SyncStats {
   uint64_t dropped = 0;                 // references some required stream failed (counted once)
   uint64_t out_of_order_references = 0; // older than an already decided reference: discarded
   uint64_t after_cutoff = 0;            // references after the stop cut-off: discarded
+  uint64_t before_start = 0;            // references older than the first sample of some
+                                        // required stream (it was not connected yet, so its
+                                        // nearest sample may never have been received)
   std::vector<SyncStreamStats> streams;
 };
 
@@ -86,6 +89,7 @@ class NearestSyncPolicy {
                     int64_t arrival_wait_ns)
       : options_(std::move(streams)),
         buffers_(options_.size()),
+        first_stamp_ns_(options_.size(), 0),
         buffer_span_ns_(buffer_span_ns),
         arrival_wait_ns_(arrival_wait_ns) {
     if (options_.size() < 1) throw std::invalid_argument("the policy needs a reference stream");
@@ -121,6 +125,9 @@ class NearestSyncPolicy {
       ++stats_.references;
     }
     ++st.added;
+    if (first_stamp_ns_[stream] == 0 || stamp_ns < first_stamp_ns_[stream]) {
+      first_stamp_ns_[stream] = stamp_ns;
+    }
     std::deque<Entry>& buffer = buffers_[stream];
     Entry entry{stamp_ns, std::move(payload)};
     if (buffer.empty() || buffer.back().stamp_ns <= stamp_ns) {
@@ -213,6 +220,18 @@ class NearestSyncPolicy {
     while (!buffers_[0].empty()) {
       const int64_t ref_ns = buffers_[0].front().stamp_ns;
       if (force && ref_ns > cutoff_ns) break;
+      // A required stream whose first sample came after this reference started (connected)
+      // later: samples near the reference may have been published before we listened.
+      bool started_late = false;
+      for (size_t s = 1; s < options_.size(); ++s) {
+        started_late |= options_[s].required && options_[s].mode == StreamMode::kNearest &&
+                        first_stamp_ns_[s] != 0 && first_stamp_ns_[s] > ref_ns;
+      }
+      if (started_late) {
+        ++stats_.before_start;
+        buffers_[0].pop_front();
+        continue;
+      }
       bool wait = false;
       for (size_t s = 1; s < options_.size() && !wait; ++s) {
         choices[s] = choose(s, ref_ns, now_ns, force);
@@ -269,6 +288,7 @@ class NearestSyncPolicy {
 
   std::vector<SyncStreamOptions> options_;
   std::vector<std::deque<Entry>> buffers_;
+  std::vector<int64_t> first_stamp_ns_;  // earliest stamp received per stream (0: none yet)
   int64_t buffer_span_ns_;
   int64_t arrival_wait_ns_;
   bool decided_any_ = false;

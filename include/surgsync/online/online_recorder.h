@@ -70,6 +70,7 @@ class OnlineRecorder {
 
   mutable std::mutex policy_mutex_;
   std::unique_ptr<Policy> policy_;
+  int64_t latest_receive_ns_ = 0;  // newest receive time handed to the policy (its clock)
   std::map<std::string, size_t> measured_js_stream_;  // arm -> stream index of its measured_js
   std::map<std::string, double> measured_frequency_hz_;  // sync thread only
 
@@ -77,6 +78,7 @@ class OnlineRecorder {
   std::thread sync_thread_;
   std::vector<std::thread> writers_;
   uint64_t next_seq_ = 0;  // sync thread only (and the stop sequence after it has joined)
+  size_t queued_at_stop_ = 0;  // packets still waiting for the writers when input stopped
 
   mutable std::mutex results_mutex_;
   std::map<uint64_t, FrameStamps> written_;  // seq -> stamps of each complete frame

@@ -1,0 +1,52 @@
+<!-- Online-matching recorder: every left image matched with the nearest sample of every stream,
+     written as a ready-to-use raw clip into <data_root>/online/<n>/. Every parameter and its
+     default: config/recorder.yaml (shared with the offline logger) and config/online_recorder.yaml;
+     an argument left empty keeps that value.
+     Example: roslaunch surgsync record_online.launch sim:=true duration:=10 -->
+<launch>
+  <arg name="arms" default="" doc="recorded arms, e.g. 'PSM1 PSM2 ECM'"/>
+  <arg name="camera_ns" default="" doc="stereo rig namespace (default /endoscope)"/>
+  <arg name="mono" default="" doc="true: left camera only"/>
+  <arg name="side_camera" default="" doc="true: record the side camera too"/>
+  <arg name="tolerance_ms" default="" doc="matching tolerance of the required streams (default 10)"/>
+  <arg name="writer_threads" default="" doc="PNG/JSON writer threads (default 4)"/>
+  <arg name="png_compression" default="" doc="0..9 (default 1)"/>
+  <arg name="data_root" default="" doc="clips go to DATA_ROOT/online/N/ (default ~/surgsync_data)"/>
+  <arg name="hdf5" default="" doc="HDF5 copy of the clip (not implemented: true is rejected)"/>
+  <arg name="duration" default="" doc="s; stop after this long (0: until q, Ctrl-C or ~stop)"/>
+  <arg name="user_id" default=""/>
+  <arg name="skill_level" default="" doc="Expert | Intermediate | Novice | Others"/>
+  <arg name="case_type" default="" doc="Clinical | Ex-vivo | Table-Top Phantom | Digital Simulation | Physical Simulation | Others"/>
+  <arg name="task" default=""/>
+  <arg name="sim" default="false" doc="true: also start the simulated dVRK, cameras and contact bridge"/>
+  <arg name="output" default="screen"/>
+
+  <include if="$(arg sim)" file="$(find surgsync)/launch/sim.launch">
+    <arg name="arms" value="$(arg arms)"/>
+    <arg name="enable_side" value="$(arg side_camera)"/>
+  </include>
+  <include if="$(arg sim)" file="$(find surgsync)/launch/contact_bridge.launch"/>
+
+  <node pkg="surgsync" type="online_recorder" name="online_recorder" output="$(arg output)"
+        required="true">
+    <rosparam command="load" file="$(find surgsync)/config/recorder.yaml"/>
+    <rosparam command="load" file="$(find surgsync)/config/online_recorder.yaml"/>
+    <!-- The simulator's hand-eye files belong with its clips. -->
+    <param if="$(arg sim)" name="hand_eye_dir" type="str" value="$(find surgsync)/config/hand_eye"/>
+    <param if="$(arg sim)" name="case_type" type="str" value="Digital Simulation"/>
+    <param if="$(eval arms != '')" name="arms" type="str" value="$(arg arms)"/>
+    <param if="$(eval camera_ns != '')" name="camera_ns" type="str" value="$(arg camera_ns)"/>
+    <param if="$(eval mono != '')" name="mono" type="bool" value="$(arg mono)"/>
+    <param if="$(eval side_camera != '')" name="side_camera" type="bool" value="$(arg side_camera)"/>
+    <param if="$(eval tolerance_ms != '')" name="tolerance_ms" type="double" value="$(arg tolerance_ms)"/>
+    <param if="$(eval writer_threads != '')" name="writer_threads" type="int" value="$(arg writer_threads)"/>
+    <param if="$(eval png_compression != '')" name="png_compression" type="int" value="$(arg png_compression)"/>
+    <param if="$(eval data_root != '')" name="data_root" type="str" value="$(arg data_root)"/>
+    <param if="$(eval hdf5 != '')" name="hdf5" type="bool" value="$(arg hdf5)"/>
+    <param if="$(eval duration != '')" name="duration" type="double" value="$(arg duration)"/>
+    <param if="$(eval user_id != '')" name="user_id" type="str" value="$(arg user_id)"/>
+    <param if="$(eval skill_level != '')" name="skill_level" type="str" value="$(arg skill_level)"/>
+    <param if="$(eval case_type != '')" name="case_type" type="str" value="$(arg case_type)"/>
+    <param if="$(eval task != '')" name="task" type="str" value="$(arg task)"/>
+  </node>
+</launch>

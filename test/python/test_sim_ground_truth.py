@@ -4,11 +4,28 @@ import struct
 
 import numpy as np
 import pytest
+import yaml
 
 from surgsync.sim import calibration, ground_truth, publish_log
 from surgsync.sim.trajectory import PSMS
 
 EPOCH_NS = 1_796_000_000_000_000_000
+
+
+def _numbers_equal(a, b, where):
+    """Structures equal, numbers to 1e-12 (the generator's last bits may differ per CPU)."""
+    if isinstance(a, dict):
+        assert isinstance(b, dict) and a.keys() == b.keys(), where
+        for key in a:
+            _numbers_equal(a[key], b[key], f"{where}/{key}")
+    elif isinstance(a, list):
+        assert isinstance(b, list) and len(a) == len(b), where
+        for i, (x, y) in enumerate(zip(a, b)):
+            _numbers_equal(x, y, f"{where}[{i}]")
+    elif isinstance(a, float) or isinstance(b, float):
+        assert a == pytest.approx(b, abs=1e-12), where
+    else:
+        assert a == b, where
 
 
 def test_shipped_config_is_what_the_generator_writes(tmp_path):
@@ -17,7 +34,9 @@ def test_shipped_config_is_what_the_generator_writes(tmp_path):
                 "calibration/stereo_calib_params.json"] + [
                     f"hand_eye/{arm}-registration-{v}.json" for arm in PSMS
                     for v in ("open-cv", "dVRK")]:
-        assert (tmp_path / rel).read_text() == (calibration.CONFIG_DIR / rel).read_text(), rel
+        load = json.loads if rel.endswith(".json") else yaml.safe_load
+        _numbers_equal(load((tmp_path / rel).read_text()),
+                       load((calibration.CONFIG_DIR / rel).read_text()), rel)
 
 
 def test_stereo_files_agree():

@@ -134,7 +134,7 @@ def test_hand_eye_of_either_file_form_gives_the_same_transform(tmp_path):
     import json
 
     from surgsync.clip import hand_eye_files_dict
-    from surgsync.process.reproject import DVRK_FLIP, hand_eye_transform
+    from surgsync.clip.calibration import DVRK_FLIP, read_hand_eye
     documents = hand_eye_files_dict("PSM1", factory.CAMERA_T_BASE)
     paths = {}
     for name, document in documents.items():
@@ -147,7 +147,7 @@ def test_hand_eye_of_either_file_form_gives_the_same_transform(tmp_path):
     both.write_text(json.dumps({"name": "PSM1", "measured_cp": flipped,
                                 "base-frame": {"reference-frame": "left", "transform": flipped}}))
     for path in list(paths.values()) + [both]:
-        np.testing.assert_allclose(hand_eye_transform(path), factory.CAMERA_T_BASE, atol=1e-12)
+        np.testing.assert_allclose(read_hand_eye(path), factory.CAMERA_T_BASE, atol=1e-12)
 
 
 def test_missing_kinematics_is_flagged_and_warned_once(tmp_path, caplog):

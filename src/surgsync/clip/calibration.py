@@ -114,12 +114,17 @@ def stereo_params_dict(left: CameraCalibration, right: CameraCalibration) -> Dic
             "baseline_m": baseline}
 
 
+DVRK_FLIP = np.diag([-1.0, -1.0, 1.0, 1.0])
+
+
 def read_hand_eye(path) -> np.ndarray:
     """Camera <- PSM-base 4x4 from a dVRK registration file.
 
     Accepts the open-cv form ``{"base-frame": {"transform": ...}}`` (also as a bare fragment
-    without the outer braces, as some real files are) and the dVRK form
-    ``{"name": <PSM>, "measured_cp": ...}``, which is pre-multiplied by diag(-1,-1,1,1).
+    without the outer braces, as some real files are) and the dVRK form. The dVRK variant holds the
+    transform pre-multiplied by diag(-1,-1,1,1), whether it is written as ``{"name", "measured_cp"}``
+    (raw clip format) or in the ``base-frame`` layout (dvrk-interfaces.md): a file is taken as the
+    dVRK variant when its name ends in ``-registration-dVRK.json`` or it has ``measured_cp``.
     """
     path = pathlib.Path(path)
     try:
@@ -133,30 +138,32 @@ def read_hand_eye(path) -> np.ndarray:
             doc = json.loads("{" + text.rstrip(",") + "}")
         except json.JSONDecodeError as err:
             raise ClipFormatError(f"{path} is not JSON (nor a bare JSON fragment)") from err
-    flip = np.diag([-1.0, -1.0, 1.0, 1.0])
-    if "base-frame" in doc:
-        matrix = np.asarray(doc["base-frame"]["transform"], dtype=float)
-    elif "measured_cp" in doc:
-        matrix = flip @ np.asarray(doc["measured_cp"], dtype=float)
-    elif "base-frame" in doc.get("", {}):
-        matrix = np.asarray(doc[""]["base-frame"]["transform"], dtype=float)
-    else:
-        raise ClipFormatError(f"{path}: no 'base-frame' or 'measured_cp' transform")
+    if not isinstance(doc, dict):
+        raise ClipFormatError(f"{path}: expected a JSON object")
+    dvrk_variant = path.name.endswith("-registration-dVRK.json") or "measured_cp" in doc
+    try:
+        if "measured_cp" in doc:
+            matrix = np.asarray(doc["measured_cp"], dtype=float)
+        elif "base-frame" in doc:
+            matrix = np.asarray(doc["base-frame"]["transform"], dtype=float)
+        else:
+            raise ClipFormatError(f"{path}: no 'base-frame' or 'measured_cp' transform")
+    except (KeyError, TypeError, ValueError) as err:
+        raise ClipFormatError(f"{path}: the transform is not a 4x4 matrix") from err
     if matrix.shape != (4, 4):
         raise ClipFormatError(f"{path}: transform is {matrix.shape}, expected 4x4")
-    return matrix
+    return DVRK_FLIP @ matrix if dvrk_variant else matrix
 
 
 def hand_eye_files_dict(arm: str, camera_T_base: np.ndarray,
                         camera_frame: str = "camera") -> Dict[str, Dict[str, Any]]:
     """Both registration files of one PSM, keyed by file name, as the raw clip format names them."""
     matrix = np.asarray(camera_T_base, dtype=float)
-    flip = np.diag([-1.0, -1.0, 1.0, 1.0])
     rows = lambda m: [[float(v) for v in row] for row in m]  # noqa: E731
     return {
         f"{arm}-registration-open-cv.json": {
             "base-frame": {"reference-frame": camera_frame, "transform": rows(matrix)}},
-        f"{arm}-registration-dVRK.json": {"name": arm, "measured_cp": rows(flip @ matrix)},
+        f"{arm}-registration-dVRK.json": {"name": arm, "measured_cp": rows(DVRK_FLIP @ matrix)},
     }
 
 

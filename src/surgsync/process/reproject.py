@@ -120,22 +120,6 @@ def pose_from_record(record: Dict[str, Any], topic: str) -> Optional[np.ndarray]
     return pose_matrix(pose)
 
 
-DVRK_FLIP = np.diag([-1.0, -1.0, 1.0, 1.0])
-
-
-def hand_eye_transform(path: pathlib.Path) -> np.ndarray:
-    """camera <- PSM base from a registration file of either name.
-
-    ``read_hand_eye`` un-flips the dVRK form only when it holds ``measured_cp`` and nothing else; a
-    ``<PSM>-registration-dVRK.json`` in the ``base-frame`` layout (dvrk-interfaces.md; the
-    simulator writes both keys) holds the flipped transform there too, so undo the flip here.
-    """
-    matrix = read_hand_eye(path)
-    if path.name.endswith("-registration-dVRK.json") and '"base-frame"' in path.read_text():
-        matrix = DVRK_FLIP @ matrix
-    return matrix
-
-
 def find_hand_eye(clip: RawClip, arm: str) -> pathlib.Path:
     """The open-cv registration file of ``arm``, else its dVRK one."""
     files = {path.name: path for path in clip.hand_eye_files()}
@@ -290,7 +274,7 @@ def plan(clip: RawClip, config: Dict[str, Any], out_dir: pathlib.Path) -> StageP
         raise ConfigError("reproject.tip_offset_m must be three numbers (metres, tip frame)")
     hand_eye = {}
     for arm in arms:
-        hand_eye[arm] = hand_eye_transform(find_hand_eye(clip, arm))
+        hand_eye[arm] = read_hand_eye(find_hand_eye(clip, arm))
     cameras = camera_models(clip, list(config["cameras"]), config["image_space"])
     ecm_topic, reference = None, None
     ecm_tip_T_camera = np.eye(4) if config["ecm_tip_T_camera"] is None else _matrix4(config["ecm_tip_T_camera"],

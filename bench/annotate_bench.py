@@ -6,8 +6,8 @@
 Writes a clip of --frames frames (small images, kinematics, sensor contact) with ClipWriter, then
 measures, offscreen: loading the labels, opening the window, a seek (decoded frame on screen,
 timelines repainted), a full-width timeline repaint, labelling the whole clip, the save that
-follows, an autosave with nothing changed, the background jaw read; and the prefetch throughput
-on 1080p PNGs.
+follows (the part that blocks the window, and the writing done in the background), an autosave
+check with nothing changed, the background jaw read; and the prefetch throughput on 1080p PNGs.
 """
 import argparse
 import os
@@ -91,7 +91,9 @@ def run(args, scratch: pathlib.Path) -> int:
     timed("repaint all timelines after the edit", lambda: window.timeline.render(image))
     timed("undo it", window.document.undo)
     timed("redo it", window.document.redo)
-    timed(f"save (writes {args.frames} phase files)", store.save)
+    plan = timed("save, part in the window's thread (what to write)", store.prepare_save)
+    timed(f"save, background thread (writes {args.frames} phase files)", plan.write)
+    store.commit(plan)
     timed("autosave check with nothing changed", lambda: store.has_unsaved_changes)
     window.shutdown()
 

@@ -88,6 +88,11 @@ def pick(window, key, typed):
     return offered
 
 
+def save(window):
+    press(window, Qt.Key_S, Qt.ControlModifier)
+    assert window.wait_for_save()
+
+
 def read(clip, folder):
     folder = clip / folder
     names = sorted(p.name for p in folder.iterdir())
@@ -137,7 +142,7 @@ def test_keyboard_labelling_undo_and_save_write_valid_files(tmp_path, open_windo
     skill = window.meta_widgets["operator_skill_level"]
     skill.setCurrentIndex(skill.findData("Expert"))
     skill.activated.emit(skill.currentIndex())
-    press(window, Qt.Key_S, Qt.ControlModifier)
+    save(window)
     assert "saved" in window.statusBar().currentMessage()
 
     phases = read(clip, "annotation/phase")
@@ -173,7 +178,7 @@ def test_malformed_file_is_reported_and_left_untouched(tmp_path, open_window):
     pick(window, Qt.Key_P, "2")
     press(window, Qt.Key_S)
     assert not window.picker.isVisible() and "could not be read" in window.statusBar().currentMessage()
-    press(window, Qt.Key_S, Qt.ControlModifier)
+    save(window)
     assert broken.read_text() == '{"step": '
     assert json.loads((clip / "annotation/step/0.json").read_text()) == {"step": None}
     assert all(p["phase"] == "2" for p in read(clip, "annotation/phase").values())
@@ -181,7 +186,7 @@ def test_malformed_file_is_reported_and_left_untouched(tmp_path, open_window):
     QTest.mouseClick(window.banner.buttons["step"], Qt.LeftButton)
     assert window.banner.buttons["step"].isHidden()
     pick(window, Qt.Key_S, "23")
-    press(window, Qt.Key_S, Qt.ControlModifier)
+    save(window)
     assert read(clip, "annotation/step") == {i: {"step": "23"} for i in range(10)}
     assert (clip / "annotation/unreadable/step/4.json").read_text() == '{"step": '
     assert validate_clip(clip) == []

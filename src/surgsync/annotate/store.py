@@ -10,8 +10,9 @@ from __future__ import annotations
 
 import dataclasses
 import os
+import pathlib
 import shutil
-from typing import Any, Dict, List, Tuple
+from typing import Any, Callable, Dict, List, Optional, Tuple
 
 from surgsync.clip import RawClip, schema
 from surgsync.clip.errors import ClipError, ClipFormatError
@@ -183,62 +184,113 @@ class AnnotationStore:
                 or (self.document.is_editable(META_KIND) and self.document.meta != self._meta_on_disk))
 
     def save(self) -> Dict[str, int]:
-        """Write every changed file; returns the number of files written per kind."""
-        written: Dict[str, int] = {}
+        """Write every changed file now; returns the number of files written per kind."""
+        plan = self.prepare_save()
+        plan.write()
+        self.commit(plan)
+        return plan.written
+
+    def prepare_save(self) -> "SavePlan":
+        """What a save must write, taken from the labels as they are now.
+
+        ``SavePlan.write`` touches no shared state, so it may run in another thread while the user
+        goes on labelling; ``commit`` (back in the labelling thread) then records what reached disk."""
+        plan = SavePlan()
         for label_file in LABEL_FILES:
             if not self.document.is_editable(label_file.kind):
                 continue   # never overwrite labels that could not be read
             frames = self.changed_frames(label_file)
             if not frames:
                 continue
-            if label_file is CONTACT_FILE:
-                self._keep_sensor_contact()
-            self._keep_unreadable(label_file)
+            if label_file is CONTACT_FILE and not (self.clip.path / CONTACT_SENSOR_BACKUP_FOLDER).exists():
+                plan.backups.append(self._sensor_contact_backup())
+            if self._unreadable.get(label_file.kind):
+                plan.backups.append(self._unreadable_backup(label_file, self._unreadable[label_file.kind]))
+                plan.unreadable_kept.append(label_file.kind)
             folder = self.clip.path / label_file.folder
-            folder.mkdir(parents=True, exist_ok=True)
             columns = [self.document.values(t) for t in label_file.tracks]
             for frame in frames:
-                atomic_write_json(folder / f"{frame}.json", label_file.build([c[frame] for c in columns]))
-                for track, column in zip(label_file.tracks, columns):
-                    self._on_disk[track.name][frame] = column[frame]
-            written[label_file.kind] = len(frames)
+                values = [c[frame] for c in columns]
+                plan.files.append((folder / f"{frame}.json", label_file.build(values)))
+                for track, value in zip(label_file.tracks, values):
+                    plan.disk_values.setdefault(track.name, {})[frame] = value
+            plan.written[label_file.kind] = len(frames)
         if self.document.is_editable(META_KIND) and self.document.meta != self._meta_on_disk:
-            meta = parse_meta(self.document.meta)   # validated again: never write a bad file
-            atomic_write_json(self.clip.path / schema.META_FILE, meta, fsync=True)
-            self._meta_on_disk = dict(meta)
-            written[META_KIND] = 1
-        return written
+            plan.meta = parse_meta(self.document.meta)   # validated again: never write a bad file
+            plan.meta_path = self.clip.path / schema.META_FILE
+            plan.written[META_KIND] = 1
+        return plan
 
-    def _keep_sensor_contact(self) -> None:
-        """First correction: copy the sensor's labels, as loaded, to contact_detection_sensor/.
+    def commit(self, plan: "SavePlan") -> None:
+        """Record that ``plan`` was written (call after ``plan.write()`` returned)."""
+        for name, frames in plan.disk_values.items():
+            for frame, value in frames.items():
+                self._on_disk[name][frame] = value
+        for kind in plan.unreadable_kept:
+            self._unreadable.pop(kind, None)
+        if plan.meta is not None:
+            self._meta_on_disk = dict(plan.meta)
+
+    def _sensor_contact_backup(self) -> Callable[[], None]:
+        """First correction: the sensor's labels, as loaded, into contact_detection_sensor/.
 
         Written into a hidden folder and renamed, so the backup is complete or absent."""
         backup = self.clip.path / CONTACT_SENSOR_BACKUP_FOLDER
-        if backup.exists():
-            return
-        partial = backup.with_name(f".{backup.name}.tmp")
-        shutil.rmtree(partial, ignore_errors=True)
-        partial.mkdir(parents=True)
-        unreadable = set(self._unreadable.get(CONTACT_FILE.kind, ()))
-        missing = {f for p in self.problems if p.kind == CONTACT_FILE.kind for f in p.missing}
-        columns = [self._sensor_contact[t.name] for t in CONTACT_FILE.tracks]
-        for frame in range(self.document.frame_count):
-            if frame in unreadable or frame in missing:
-                continue   # no sensor label was read there (the unreadable file is kept apart)
-            atomic_write_json(partial / f"{frame}.json", CONTACT_FILE.build([c[frame] for c in columns]))
-        os.rename(partial, backup)
+        not_read = {f for p in self.problems if p.kind == CONTACT_FILE.kind for f in p.frames}
+        columns = [self._sensor_contact[t.name] for t in CONTACT_FILE.tracks]   # never modified
+        frame_count = self.document.frame_count
 
-    def _keep_unreadable(self, label_file: LabelFile) -> None:
-        frames = self._unreadable.pop(label_file.kind, ())
-        if not frames:
-            return
+        def write() -> None:
+            if backup.exists():
+                return
+            partial = backup.with_name(f".{backup.name}.tmp")
+            shutil.rmtree(partial, ignore_errors=True)
+            partial.mkdir(parents=True)
+            for frame in range(frame_count):
+                if frame not in not_read:   # no sensor label was read there (an unreadable file is kept apart)
+                    atomic_write_json(partial / f"{frame}.json", CONTACT_FILE.build([c[frame] for c in columns]))
+            os.rename(partial, backup)
+        return write
+
+    def _unreadable_backup(self, label_file: LabelFile, frames: Tuple[int, ...]) -> Callable[[], None]:
+        """Copy the unreadable files, byte for byte, before labels started empty replace them."""
+        source_folder = self.clip.path / label_file.folder
         backup = self.clip.path / UNREADABLE_BACKUP_FOLDER / label_file.kind
-        backup.mkdir(parents=True, exist_ok=True)
-        for frame in frames:
-            source = self.clip.path / label_file.folder / f"{frame}.json"
-            target = backup / f"{frame}.json"
-            if source.exists() and not target.exists():
-                atomic_write_bytes(target, source.read_bytes())
+
+        def write() -> None:
+            backup.mkdir(parents=True, exist_ok=True)
+            for frame in frames:
+                source, target = source_folder / f"{frame}.json", backup / f"{frame}.json"
+                if source.exists() and not target.exists():
+                    atomic_write_bytes(target, source.read_bytes())
+        return write
+
+
+@dataclasses.dataclass
+class SavePlan:
+    """The files one save writes, in order: backups first, then labels, then meta_data.json."""
+
+    backups: List[Callable[[], None]] = dataclasses.field(default_factory=list)
+    files: List[Tuple[pathlib.Path, Any]] = dataclasses.field(default_factory=list)
+    meta: Optional[Dict[str, Any]] = None
+    meta_path: Optional[pathlib.Path] = None
+    written: Dict[str, int] = dataclasses.field(default_factory=dict)
+    disk_values: Dict[str, Dict[int, Any]] = dataclasses.field(default_factory=dict)
+    unreadable_kept: List[str] = dataclasses.field(default_factory=list)
+
+    @property
+    def empty(self) -> bool:
+        return not self.written
+
+    def write(self) -> None:
+        for backup in self.backups:
+            backup()
+        for folder in {path.parent for path, _ in self.files}:
+            folder.mkdir(parents=True, exist_ok=True)
+        for path, document in self.files:
+            atomic_write_json(path, document)
+        if self.meta is not None:
+            atomic_write_json(self.meta_path, self.meta, fsync=True)
 
 
 class _Unknown:

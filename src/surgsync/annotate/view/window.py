@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import html
+import threading
 import time
 from typing import Callable, Dict, Optional, Tuple
 
@@ -98,6 +99,7 @@ class AnnotationWindow(QtWidgets.QMainWindow):
     """One clip open for annotation; every frequent action has a shortcut (see shortcuts.py)."""
 
     frameDecoded = QtCore.pyqtSignal(int)
+    saveFinished = QtCore.pyqtSignal(object, str)   # the SavePlan, and an error message ("" when written)
 
     def __init__(self, store: AnnotationStore, settings: AnnotateSettings, parent=None):
         super().__init__(parent)
@@ -113,9 +115,11 @@ class AnnotationWindow(QtWidgets.QMainWindow):
         self.prefetcher: Optional[FramePrefetcher] = None
         self.series = SeriesLoader(clip, schema.CONTACT_ARMS, self.document.frame_count)
         self._pending_track: Optional[Track] = None
+        self._save_thread: Optional[threading.Thread] = None
         self._build_widgets()
         self._bind_shortcuts()
         self.frameDecoded.connect(self._on_frame_decoded)
+        self.saveFinished.connect(self._on_save_finished)
         self.document.subscribe(self._on_document_changed)
         self._restart_prefetch()
         self.play_timer = QtCore.QTimer(self)
@@ -504,19 +508,63 @@ class AnnotationWindow(QtWidgets.QMainWindow):
         text = self.document.redo()
         self.statusBar().showMessage(f"redone: {text}" if text else "nothing to redo", STATUS_TIMEOUT_MS)
 
-    def save(self) -> bool:
+    def save(self) -> None:
+        """Write the changed labels in a background thread (the window stays usable meanwhile)."""
+        if self._save_thread is not None:
+            self.statusBar().showMessage("a save is still running", STATUS_TIMEOUT_MS)
+            return
         try:
-            written = self.store.save()
-        except (OSError, ClipError) as err:
+            plan = self.store.prepare_save()
+        except ClipError as err:
+            self.statusBar().showMessage(f"cannot save: {err}")
+            return
+        if plan.empty:
+            self.statusBar().showMessage("nothing to save", STATUS_TIMEOUT_MS)
+            return
+        self.statusBar().showMessage(f"saving {sum(plan.written.values())} files...")
+        self._save_thread = threading.Thread(target=self._write_plan, args=(plan,), name="annotate-save")
+        self._save_thread.start()
+
+    def _write_plan(self, plan) -> None:
+        try:
+            plan.write()
+        except (OSError, ClipError, ValueError) as err:
+            self.saveFinished.emit(plan, str(err))
+            return
+        self.saveFinished.emit(plan, "")
+
+    def _on_save_finished(self, plan, error: str) -> None:
+        self._save_thread.join()
+        self._save_thread = None
+        if error:
+            self.statusBar().showMessage(f"saving failed: {error}")
+            return
+        self.store.commit(plan)
+        summary = ", ".join(f"{kind} {count}" for kind, count in plan.written.items())
+        self.statusBar().showMessage(f"saved ({summary} files)", STATUS_TIMEOUT_MS)
+        self._refresh_title()
+
+    def wait_for_save(self, timeout_s: float = 30.0) -> bool:
+        """Process events until a running save has finished (closing, tests)."""
+        deadline_s = time.monotonic() + timeout_s
+        while self._save_thread is not None and time.monotonic() < deadline_s:
+            QtWidgets.QApplication.processEvents(QtCore.QEventLoop.AllEvents, 50)
+        return self._save_thread is None
+
+    def save_now(self) -> bool:
+        """Save in this thread and wait for it (closing the window)."""
+        if not self.wait_for_save():
+            return False
+        try:
+            self.store.save()
+        except (OSError, ClipError, ValueError) as err:
             self.statusBar().showMessage(f"saving failed: {err}")
             return False
-        summary = ", ".join(f"{kind} {count}" for kind, count in written.items())
-        self.statusBar().showMessage(f"saved ({summary} files)" if written else "nothing to save", STATUS_TIMEOUT_MS)
         self._refresh_title()
         return True
 
     def autosave(self) -> None:
-        if self.store.has_unsaved_changes:
+        if self._save_thread is None and self.store.has_unsaved_changes:
             self.save()
 
     def start_empty(self, kind: str) -> None:
@@ -605,7 +653,7 @@ class AnnotationWindow(QtWidgets.QMainWindow):
 
     def closeEvent(self, event: QtGui.QCloseEvent) -> None:
         self.play_timer.stop()
-        if self.store.has_unsaved_changes and not self.save():
+        if (self.store.has_unsaved_changes or self._save_thread is not None) and not self.save_now():
             answer = QtWidgets.QMessageBox.question(
                 self, "surgsync annotate", "Saving failed (see the status bar). Quit without saving?")
             if answer != QtWidgets.QMessageBox.Yes:
@@ -618,5 +666,6 @@ class AnnotationWindow(QtWidgets.QMainWindow):
         """Stop the background threads (also called by tests that never show a close event)."""
         for timer in (self.play_timer, self.autosave_timer, self.jaw_timer):
             timer.stop()
+        self.wait_for_save()
         self.prefetcher.close()
         self.series.close()

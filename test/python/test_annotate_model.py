@@ -203,3 +203,17 @@ def test_missing_folder_and_null_records_are_reported(tmp_path):
     assert store.save() == {"phase": 4, "step": 4}
     assert [RawClip(clip).step(i) for i in range(4)] == [None, "41", None, None]
     assert (clip / "annotation/contact_detection/2.json").read_text() == "null"
+
+
+def test_an_edit_made_while_a_save_is_written_is_saved_next_time(tmp_path):
+    clip = write_clip(tmp_path, frames=6)
+    store = AnnotationStore.load(clip, VOCABULARY)
+    store.document.set_label(PHASE_TRACK, 0, 5, "3")
+    plan = store.prepare_save()
+    store.document.set_label(PHASE_TRACK, 2, 3, "4")      # the user goes on while the plan is written
+    plan.write()
+    store.commit(plan)
+    assert [RawClip(clip).phase(i) for i in range(6)] == ["3"] * 6
+    assert store.has_unsaved_changes
+    assert store.save() == {"phase": 2}
+    assert [RawClip(clip).phase(i) for i in range(6)] == ["3", "3", "4", "4", "3", "3"]

@@ -22,4 +22,4 @@ bench: build
 	@bash scripts/bench.sh
 
 clean:
-	rm -rf .ws
+	rm -rf build/ws

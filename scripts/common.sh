@@ -2,7 +2,9 @@
 # ROS 1 on Debian uses /usr/bin/python3; a pyenv/conda python3 earlier on PATH breaks catkin.
 export PATH="/usr/bin:/bin:/usr/sbin:/sbin:${PATH}"
 SURGSYNC_ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-SURGSYNC_WS="${SURGSYNC_WS:-${SURGSYNC_ROOT}/.ws}"
+# The workspace lives under build/: rosrun skips <package>/build/ when it searches the package for
+# executables, so the workspace seen again through its own src/ link is not a second match.
+SURGSYNC_WS="${SURGSYNC_WS:-${SURGSYNC_ROOT}/build/ws}"
 export SURGSYNC_ROOT SURGSYNC_WS
 export ROS_LOG_DIR="${ROS_LOG_DIR:-${SURGSYNC_WS}/log}"
 export PYTHONUNBUFFERED=1

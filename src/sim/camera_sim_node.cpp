@@ -135,8 +135,9 @@ bool CameraSimNode::addStream(const std::string& stream_name, const std::string&
     const std::string base = view_names.size() > 1 ? ns + "/" + view_name : ns;
     view->info = cameraInfoFromModel(model, view_name + "_camera");
     view->images = std::make_unique<WireImagePool>(view->info.header.frame_id, width_px, height_px);
-    view->image_pub = nh_.advertise<WireImage>(base + "/image_raw", 2);
-    view->info_pub = nh_.advertise<sensor_msgs::CameraInfo>(base + "/camera_info", 2);
+    // A few frames of send queue: a subscriber that stalls briefly still gets every frame.
+    view->image_pub = nh_.advertise<WireImage>(base + "/image_raw", 5);
+    view->info_pub = nh_.advertise<sensor_msgs::CameraInfo>(base + "/camera_info", 5);
     view->log_id = static_cast<uint32_t>(log_topics->size());
     log_topics->push_back(base + "/image_raw");
     ROS_INFO("camera_sim: %s/image_raw %dx%d at %.1f Hz, latency %.1f ms, jitter %.1f ms, "

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Create (once) an out-of-tree catkin workspace inside the repo that links this package, and
-# build it in Release with the system interpreter. The workspace (.ws/) is ignored by git.
+# build it in Release with the system interpreter. The workspace (build/ws/) is ignored by git.
 set -euo pipefail
 source "$(dirname "$0")/common.sh"
 mkdir -p "${SURGSYNC_WS}/src"

@@ -31,7 +31,8 @@ def demo_labels(window, vocabulary) -> None:
         window.document.set_label(STEP_TRACK, start, end, steps[(number + 2) % len(steps)])
         if gestures:
             window.document.set_label(GESTURE_TRACKS[0], start, end, gestures[number % len(gestures)])
-            window.document.set_label(GESTURE_TRACKS[1], start, (start + end) // 2, gestures[(number + 3) % len(gestures)])
+            window.document.set_label(GESTURE_TRACKS[1], start, (start + end) // 2,
+                                      gestures[(number + 3) % len(gestures)])
     window.seek(round(last * 0.3))
     window.mark_in()
     window.seek(round(last * 0.36))

@@ -40,7 +40,8 @@ def write_clip(data_root, frames=20, dataset="online_test", images=True, meta=No
     with ClipWriter.create(data_root, dataset) as writer:
         for i in range(frames):
             left_ns = T0_NS + i * PERIOD_NS
-            shown = {s: np.full((HEIGHT, WIDTH, 3), (7 * i) % 256, np.uint8) for s in ("left", "right")} if images else None
+            grey = (7 * i) % 256
+            shown = {s: np.full((HEIGHT, WIDTH, 3), grey, np.uint8) for s in ("left", "right")} if images else None
             kin = {arm: kinematic_record(arm, _topics(arm, i), 1000.0) for arm in schema.REQUIRED_ARMS}
             stamps = {arm: {"measured_js": left_ns} for arm in schema.REQUIRED_ARMS}
             writer.write_frame(i, kinematics=kin, time_syn=time_syn_record({"left": left_ns, "right": left_ns}, stamps),

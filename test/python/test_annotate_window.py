@@ -285,3 +285,17 @@ def test_autosave_and_close_write_the_labels(tmp_path, open_window, app):
     window.autosave_timer.stop()
     assert window.close()
     assert json.loads((clip / "meta_data.json").read_text())["recovery"] == [[4, 4]]
+
+
+def test_another_vocabulary_file_changes_the_ids_offered(tmp_path, open_window):
+    vocabulary = tmp_path / "lab_vocabulary.json"
+    vocabulary.write_text(json.dumps({"phases": {"9": {"description": "knot practice",
+                                                       "step": {"90": "tie"}, "gesture": {"7": "pull"}}}}))
+    window = open_window(write_clip(tmp_path, frames=3))
+    broken = tmp_path / "broken.json"
+    broken.write_text('{"phases": []}')
+    assert not window.use_vocabulary(broken) and "no non-empty 'phases'" in window.statusBar().currentMessage()
+    assert window.use_vocabulary(vocabulary) and "lab_vocabulary.json" in window.vocabulary_label.text()
+    assert pick(window, Qt.Key_P, "9") == [None, "9"]
+    assert pick(window, Qt.Key_S, "90") == [None, "90"]
+    assert window.document.value(STEP_TRACK, 0) == "90"

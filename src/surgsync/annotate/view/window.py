@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import html
+import pathlib
 import threading
 import time
 from typing import Callable, Dict, Optional, Tuple
@@ -19,6 +20,7 @@ from ..prefetch import FrameDecoder, FramePrefetcher, SeriesLoader
 from ..settings import AnnotateSettings
 from ..shortcuts import SHORTCUTS
 from ..store import AnnotationStore
+from ..vocabulary import VocabularyError, load_vocabulary
 from .overlays import HelpOverlay, LabelPicker
 from .timeline import TimelineWidget
 
@@ -135,6 +137,7 @@ class AnnotationWindow(QtWidgets.QMainWindow):
         self.jaw_timer.start(JAW_REFRESH_MS)
         self.seek(0)
         self._refresh_meta_widgets()
+        self._refresh_vocabulary_label()
         self._refresh_title()
         self.resize(1280, 860)
 
@@ -219,8 +222,16 @@ class AnnotationWindow(QtWidgets.QMainWindow):
         self.ranges_label.setWordWrap(True)
         form.addRow("failure / recovery", self.ranges_label)
         column.addWidget(meta_box)
-        hint = QtWidgets.QLabel("F1: keyboard shortcuts")
-        column.addWidget(hint)
+        vocabulary_row = QtWidgets.QHBoxLayout()
+        self.vocabulary_label = QtWidgets.QLabel()
+        self.vocabulary_label.setWordWrap(True)
+        choose = QtWidgets.QPushButton("Vocabulary...")
+        choose.setFocusPolicy(QtCore.Qt.NoFocus)
+        choose.clicked.connect(self._choose_vocabulary)
+        vocabulary_row.addWidget(self.vocabulary_label, 1)
+        vocabulary_row.addWidget(choose)
+        column.addLayout(vocabulary_row)
+        column.addWidget(QtWidgets.QLabel("F1: keyboard shortcuts"))
         dock = QtWidgets.QDockWidget("labels at the cursor", self)
         dock.setFeatures(QtWidgets.QDockWidget.NoDockWidgetFeatures)
         dock.setWidget(panel)
@@ -575,6 +586,30 @@ class AnnotationWindow(QtWidgets.QMainWindow):
         self._refresh_meta_widgets()
         self._refresh_cursor_info()
         self._refresh_title()
+
+    # --- vocabulary ------------------------------------------------------------------------------
+    def _choose_vocabulary(self) -> None:
+        path, _ = QtWidgets.QFileDialog.getOpenFileName(
+            self, "Workflow vocabulary (workflow_description.json shape)", str(self.store.clip.path), "JSON (*.json)")
+        if path:
+            self.use_vocabulary(path)
+
+    def use_vocabulary(self, path) -> bool:
+        """Offer the ids of another vocabulary file from now on; labels already made stay as they are."""
+        try:
+            self.document.vocabulary = load_vocabulary(path)
+        except VocabularyError as err:
+            self.statusBar().showMessage(str(err), STATUS_TIMEOUT_MS)
+            return False
+        self._refresh_vocabulary_label()
+        self._refresh_cursor_info()
+        self.statusBar().showMessage(f"vocabulary {path}: {len(self.document.vocabulary.phases)} phases",
+                                     STATUS_TIMEOUT_MS)
+        return True
+
+    def _refresh_vocabulary_label(self) -> None:
+        self.vocabulary_label.setText(f"vocabulary: {pathlib.Path(self.document.vocabulary.source).name}")
+        self.vocabulary_label.setToolTip(self.document.vocabulary.source)
 
     # --- view ------------------------------------------------------------------------------------
     def toggle_views(self) -> None:

@@ -40,4 +40,6 @@ if(CATKIN_ENABLE_TESTING)
   find_package(rostest REQUIRED)
   add_rostest(test/rostest/online_record_sim.test)
   add_rostest(test/rostest/online_stop_under_load.test)
+  # Bad parameters: needs a master only to hold them.
+  add_rostest(test/rostest/online_bad_config.test)
 endif()

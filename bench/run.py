@@ -7,6 +7,7 @@ does both). Logic: surgsync.bench.
 """
 import argparse
 import datetime
+import json
 import pathlib
 import subprocess
 import sys
@@ -15,7 +16,7 @@ import tempfile
 from surgsync.bench.errors import BenchError
 from surgsync.bench.report import main_table
 from surgsync.bench.scenarios import RECORDERS, load_config
-from surgsync.bench.session import Scripts, run_bench
+from surgsync.bench.session import Scripts, run_bench, write_results
 
 BENCH_DIR = pathlib.Path(__file__).resolve().parent
 DEFAULT_PORT = 11850  # the benchmark's master ports: 11850 + scenario position (bench range 11811-11899)
@@ -34,6 +35,10 @@ def parse_args(argv):
                         help="where recordings go while they are analysed (default: a temporary folder)")
     parser.add_argument("--keep-data", action="store_true", help="keep the recordings (bags reach gigabytes)")
     parser.add_argument("--results-dir", type=pathlib.Path, default=BENCH_DIR / "results")
+    parser.add_argument("--notes", type=pathlib.Path, default=None,
+                        help="markdown file put into the results as their 'Analysis' section (profiles, gaps)")
+    parser.add_argument("--render", type=pathlib.Path, default=None, metavar="RESULTS.json",
+                        help="record nothing: write the .md of an earlier run's .json again (with --notes)")
     return parser.parse_args(argv)
 
 
@@ -46,8 +51,28 @@ def git_commit() -> str:
         return "unknown"
 
 
+def render(results_json: pathlib.Path, notes) -> int:
+    try:
+        document = json.loads(results_json.read_text())
+    except (OSError, ValueError) as err:
+        print(f"bench: error: cannot read {results_json}: {err}", file=sys.stderr)
+        return 1
+    if notes:
+        document["notes"] = notes
+    write_results(document, results_json.parent, results_json.stem)
+    print(f"bench: written {results_json.with_suffix('.md')}")
+    return 0
+
+
 def main(argv=None) -> int:
     args = parse_args(sys.argv[1:] if argv is None else argv)
+    try:
+        notes = [args.notes.read_text().strip()] if args.notes else []
+    except OSError as err:
+        print(f"bench: error: cannot read {args.notes}: {err.strerror}", file=sys.stderr)
+        return 1
+    if args.render:
+        return render(args.render, notes)
     try:
         config = load_config(args.config, quick=args.quick, duration_s=args.duration)
         if args.scenario:
@@ -61,7 +86,7 @@ def main(argv=None) -> int:
             document = run_bench(config, recorders, work_root, args.port, args.results_dir, stem, command.strip(),
                                  git_commit(),
                                  Scripts(BENCH_DIR.parent / "nodes" / "detached_match.py", BENCH_DIR / "bag_stamps.py"),
-                                 keep_data=args.keep_data,
+                                 keep_data=args.keep_data, notes=notes,
                                  log=lambda line: print(line, flush=True))
     except BenchError as err:
         print(f"bench: error: {err}", file=sys.stderr)

@@ -130,8 +130,8 @@ def paper_comparison(scenario: str, by_recorder: Mapping[str, Mapping[str, Any]]
         ("online: latency mean, kinematic topics (ms)", PAPER_FIGURES["online"]["latency_mean_ms"], online_kin.get("mean_ms")),
         ("online: latency mean, all topics incl. images (ms)", PAPER_FIGURES["online"]["latency_mean_ms"], online_all.get("mean_ms")),
         ("online: latency median, kinematic topics (ms)", PAPER_FIGURES["online"]["latency_median_ms"], online_kin.get("median_ms")),
-        ("online: recording frequency (Hz)", PAPER_FIGURES["online"]["frequency_mean_hz"],
-         _get(online, "output_rate_hz", "packets")),
+        ("online: recording frequency, frames per second (Hz)", PAPER_FIGURES["online"]["frequency_mean_hz"],
+         _get(online, "sync", "frequency", "mean_hz") or _get(online, "output_rate_hz", "packets")),
         ("offline: latency mean, kinematic topics (ms)", PAPER_FIGURES["offline"]["latency_mean_ms"], offline_kin.get("mean_ms")),
         ("offline: latency mean, all topics incl. images (ms)", PAPER_FIGURES["offline"]["latency_mean_ms"], offline_all.get("mean_ms")),
         ("offline: latency median, kinematic topics (ms)", PAPER_FIGURES["offline"]["latency_median_ms"], offline_kin.get("median_ms")),
@@ -205,7 +205,8 @@ def results_markdown(meta: Mapping[str, Any], results: Mapping[str, Mapping[str,
     lines = [f"# Benchmark {meta['date']}", "",
              f"Machine: {machine_text(meta['machine'])}.",
              f"Run: `{meta['command']}`, {meta['duration_s']:g} s recorded per scenario and recorder, "
-             f"commit {meta['commit']}; `rosbag record {' '.join(meta['rosbag_options'])}`.", "",
+             f"commit {meta['commit']}; `rosbag record {' '.join(meta['rosbag_options'])}`"
+             + (f"; the whole run took {meta['bench_wall_s'] / 60:.1f} min." if meta.get("bench_wall_s") else "."), "",
              "## Scenarios", ""]
     lines += [f"- **{s['name']}**: {s['description']}" for s in scenarios]
     lines += ["", "## Results", "", main_table(results), "",

@@ -8,6 +8,7 @@ import os
 import pathlib
 import platform
 import shutil
+import time
 from typing import Any, Callable, Dict, List, Optional, Sequence
 
 from ..clip.io import atomic_write_bytes, read_json
@@ -28,16 +29,24 @@ class Scripts:
 
 
 def machine_info() -> Dict[str, Any]:
-    model = "unknown CPU"
+    model, mhz, virtual = "unknown CPU", None, False
     try:
         for line in pathlib.Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                model = line.split(":", 1)[1].strip()
-                break
+            key, _, value = (part.strip() for part in line.partition(":"))
+            if key == "model name" and model == "unknown CPU":
+                model = value
+            elif key == "cpu MHz" and mhz is None:
+                mhz = float(value)
+            elif key == "flags":
+                virtual = virtual or "hypervisor" in value.split()
         mem_kib = next(int(line.split()[1]) for line in pathlib.Path("/proc/meminfo").read_text().splitlines()
                        if line.startswith("MemTotal:"))
     except (OSError, StopIteration, ValueError):
         mem_kib = 0
+    if mhz:
+        model += f" at {mhz / 1000:.1f} GHz"
+    if virtual:
+        model += " (virtual machine)"
     return {"cpu_model": model, "cores": os.cpu_count(), "memory_gb": mem_kib / 1024 ** 2,
             "kernel": f"{platform.system()} {platform.release()}", "load_before": _load(), "load_after": None}
 
@@ -88,8 +97,10 @@ def _scenario_json(scenario: Scenario) -> Dict[str, Any]:
 
 def run_bench(config: BenchConfig, recorders: Sequence[str], work_root: pathlib.Path, port: int,
               results_dir: pathlib.Path, stem: str, command: str, commit: str, scripts: "Scripts",
-              keep_data: bool = False, log: Callable[[str], None] = print) -> Dict[str, Any]:
+              keep_data: bool = False, notes: Sequence[str] = (),
+              log: Callable[[str], None] = print) -> Dict[str, Any]:
     machine = machine_info()
+    started = time.monotonic()
     results: Dict[str, Dict[str, Dict[str, Any]]] = {}
     sim_usage: Dict[str, Any] = {}
     for offset, scenario in enumerate(config.scenarios):
@@ -110,14 +121,20 @@ def run_bench(config: BenchConfig, recorders: Sequence[str], work_root: pathlib.
             "machine": machine, "command": command, "commit": commit, "duration_s": config.duration_s,
             "rosbag_options": config.rosbag.record_options(), "recorders": list(recorders),
             "scenarios_1080p": [s["name"] for s in scenarios if s["sim"].get("height", 1080) == 1080],
-            "simulator_usage": sim_usage}
-    document = {"meta": meta, "scenarios": scenarios, "results": results}
+            "simulator_usage": sim_usage, "bench_wall_s": time.monotonic() - started}
+    document = {"meta": meta, "scenarios": scenarios, "results": results, "notes": list(notes)}
+    write_results(document, results_dir, stem)
+    return document
+
+
+def write_results(document: Dict[str, Any], results_dir: pathlib.Path, stem: str) -> None:
+    """<stem>.md (the report) and <stem>.json (every number) in results_dir."""
     results_dir.mkdir(parents=True, exist_ok=True)
-    text = report.results_markdown(meta, results, scenarios)
+    text = report.results_markdown(document["meta"], document["results"], document["scenarios"],
+                                   document.get("notes") or ())
     atomic_write_bytes(results_dir / f"{stem}.md", (text + "\n").encode(), fsync=False)
     atomic_write_bytes(results_dir / f"{stem}.json", json.dumps(document, indent=1, default=_json_default).encode(),
                        fsync=False)
-    return document
 
 
 def _json_default(value):

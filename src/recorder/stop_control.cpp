@@ -6,6 +6,7 @@
 
 #include <csignal>
 #include <cstdio>
+#include <sstream>
 
 namespace surgsync {
 namespace recorder {
@@ -80,7 +81,9 @@ bool StopControl::requested() {
   if (requested_) return true;
   if (g_stop_signal != 0) request(g_stop_signal == SIGINT ? "SIGINT" : "SIGTERM");
   if (has_deadline_ && std::chrono::steady_clock::now() >= deadline_) {
-    request("duration " + std::to_string(duration_s_) + " s");
+    std::ostringstream reason;
+    reason << "duration " << duration_s_ << " s";
+    request(reason.str());
   }
   if (!ros::ok()) request("ROS shutdown");
   return requested_;

@@ -49,9 +49,9 @@ Packet fullPacket(const std::vector<StreamSpec>& streams, uint64_t seq, int64_t 
       ImageFrame frame;
       frame.stamp_ns = stamp_ns;
       frame.bgr = testImage(static_cast<int>(seq * 10 + spec.index));
-      packet.samples[spec.index] = Sample(frame);
+      packet.samples[spec.index].emplace(std::move(frame));
     } else if (spec.kind == SampleKind::kContact) {
-      packet.samples[spec.index] = Sample(ContactSample{stamp_ns, stamp_ns, true});
+      packet.samples[spec.index].emplace(ContactSample{stamp_ns, stamp_ns, true});
     } else {
       KinematicSample k;
       k.stamp_ns = stamp_ns;
@@ -72,7 +72,7 @@ Packet fullPacket(const std::vector<StreamSpec>& streams, uint64_t seq, int64_t 
         twist.angular = {{4, 5, 6}};
         k.data = twist;
       }
-      packet.samples[spec.index] = Sample(k);
+      packet.samples[spec.index].emplace(std::move(k));
     }
   }
   return packet;

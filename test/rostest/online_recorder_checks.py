@@ -20,7 +20,6 @@ import time
 import unittest
 import xmlrpc.client
 
-import cv2
 import numpy as np
 import rosgraph
 import rospy

@@ -4,7 +4,7 @@
 # camera, frames published (in the recorded span) vs written, the logger's CPU use, and the
 # matching time per recorded second. A benchmark, not a test: the figures depend on the machine
 # and its load. Needs a built workspace (make build, or SURGSYNC_WS=...).
-#   [MATCH_ARGS="--fps 10"] bash bench/offline_logger_bench.sh [SECONDS=10] [PORT=11611] [record_offline.launch args...]
+#   [SIM_ARGS="width:=1280 height:=720"] [MATCH_ARGS="--fps 10"] [SKIP_MATCH=1] bash bench/offline_logger_bench.sh [SECONDS=10] [PORT=11611] [record_offline.launch args...]
 set -euo pipefail
 source "$(dirname "$0")/../scripts/common.sh"
 surgsync_source_ws
@@ -17,7 +17,8 @@ cleanup() { for pid in "${pids[@]}"; do kill -INT "${pid}" 2>/dev/null || true; 
 trap cleanup EXIT
 roscore -p "${port}" >"${work}/roscore.log" 2>&1 & pids+=($!)
 sleep 3
-roslaunch -p "${port}" surgsync sim.launch publish_log:="${work}/kin_publish.bin" \
+# shellcheck disable=SC2086
+roslaunch -p "${port}" surgsync sim.launch ${SIM_ARGS:-} publish_log:="${work}/kin_publish.bin" \
   camera_publish_log:="${work}/camera_publish.bin" >"${work}/sim.log" 2>&1 & pids+=($!)
 roslaunch -p "${port}" surgsync contact_bridge.launch >"${work}/contact.log" 2>&1 & pids+=($!)
 sleep 5  # the simulator warms up
@@ -46,6 +47,7 @@ print(f"kinematics: {samples} samples in {len(report['topics'])} topics; logger 
       f"{report['cpu_cores_used']:.2f} cores over {report['wall_time_s']:.1f} s; {report['total_bytes'] / 1e6:.0f} MB")
 PY
 cleanup; pids=()  # matching runs alone, as after a session
+if [ -n "${SKIP_MATCH:-}" ]; then echo "files: ${work}"; exit 0; fi
 start=$(date +%s.%N)
 # shellcheck disable=SC2086
 python3 "${SURGSYNC_ROOT}/nodes/detached_match.py" "${raw}" --no-progress ${MATCH_ARGS:-}

@@ -25,13 +25,16 @@ uint64_t estimateMissingFrames(const std::vector<int64_t>& stamps_ns) {
   std::vector<int64_t> intervals;
   intervals.reserve(stamps_ns.size() - 1);
   for (size_t i = 1; i < stamps_ns.size(); ++i) intervals.push_back(stamps_ns[i] - stamps_ns[i - 1]);
+  // The 10th percentile, not the median: when most frames are lost, the median gap is itself several
+  // periods, while the shortest gaps still show the true period (plus jitter).
   std::vector<int64_t> sorted = intervals;
-  std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
-  const double median_ns = static_cast<double>(sorted[sorted.size() / 2]);
-  if (median_ns <= 0) return 0;
+  const size_t rank = sorted.size() / 10;
+  std::nth_element(sorted.begin(), sorted.begin() + rank, sorted.end());
+  const double period_ns = static_cast<double>(sorted[rank]);
+  if (period_ns <= 0) return 0;
   uint64_t missing = 0;
   for (int64_t interval : intervals) {
-    const long long periods = std::llround(static_cast<double>(interval) / median_ns);
+    const long long periods = std::llround(static_cast<double>(interval) / period_ns);
     if (periods > 1) missing += static_cast<uint64_t>(periods - 1);
   }
   return missing;

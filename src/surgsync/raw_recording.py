@@ -175,9 +175,17 @@ class RawRecording:
         if len(log) == 0:
             self.empty_streams.append(entry["id"])
             return
+        zero = log.stamps_ns == 0
+        if np.any(zero):  # the dVRK stamps invalid data 0: never match against it
+            self.notes.append(f"{log_path.name}: {int(np.count_nonzero(zero))} sample(s) stamped 0 (invalid "
+                              "dVRK data) were ignored")
+            keep = ~zero
+            log = dataclasses.replace(log, stamps_ns=log.stamps_ns[keep], receive_ns=log.receive_ns[keep],
+                                      values=log.values[keep])
+            if len(log) == 0:
+                self.empty_streams.append(entry["id"])
+                return
         _check_monotonic(log.stamps_ns, str(log_path))
-        if np.any(log.stamps_ns == 0):
-            raise RawLogError(f"{log_path}: holds samples stamped 0 (invalid dVRK data); they cannot be matched")
         stream = KinStream(id=entry["id"], arm=entry["arm"], clip_topic=entry["clip_topic"],
                            topic=entry["topic"], log=log)
         if entry["kind"] == "contact":

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import raw_log_factory as factory
-from surgsync import detached_match
+from surgsync import detached_match, rawlog
 from surgsync.clip import RawClip, errors, validate_clip
 from surgsync.detached_match import MatchError, MatchOptions, run_match
 from surgsync.rawlog import RawLogError
@@ -167,6 +167,19 @@ def test_crash_cuts_are_reported(tmp_path):
     assert any("left.mjpeg: the last 1 frame(s) were unfinished" in line for line in cut)
     assert any("PSM1_measured_js.bin: a partial last record" in line for line in cut)
     assert all(any(line.endswith(c) for line in lines) for c in cut)
+    assert errors(validate_clip(result.clip_dir)) == []
+
+
+def test_zero_stamped_samples_are_ignored_with_a_note(tmp_path):
+    raw = factory.make_raw_log(tmp_path)
+    path = raw / "kin" / "ECM_measured_cp.bin"
+    log = rawlog.read_kin_log(path)
+    stamps = log.stamps_ns.copy()
+    stamps[[100, 500]] = 0  # what the dVRK publishes for invalid data
+    path.write_bytes(rawlog.encode_kin_log(log.topic, log.message_type, log.group_counts, stamps,
+                                           np.asarray(log.receive_ns), np.asarray(log.values)))
+    result, _ = _run(raw, tmp_path)
+    assert "ECM_measured_cp.bin: 2 sample(s) stamped 0 (invalid dVRK data) were ignored" in result.report["cut"]
     assert errors(validate_clip(result.clip_dir)) == []
 
 

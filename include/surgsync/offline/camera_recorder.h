@@ -35,7 +35,8 @@ struct CameraRecorderOptions {
 };
 
 // Frames that never reached the recorder (lost before it: publisher or subscriber queue, network),
-// estimated from the gaps in the header stamps: a gap of n median intervals hides n - 1 frames.
+// estimated from the gaps in the header stamps: a gap of n periods hides n - 1 frames (the period
+// is the 10th percentile of the intervals). A lower bound when nearly every frame is lost.
 uint64_t estimateMissingFrames(const std::vector<int64_t>& stamps_ns);
 
 struct CameraRecorderStats {

@@ -15,11 +15,27 @@ if(CATKIN_ENABLE_TESTING)
   # rostest, not pytest: these check the real nodes' topics, latching and exit codes on a master.
   file(GLOB SURGSYNC_CONTACT_ROSTESTS RELATIVE ${PROJECT_SOURCE_DIR}
     ${PROJECT_SOURCE_DIR}/test/rostest/contact_*.test ${PROJECT_SOURCE_DIR}/test/rostest/camera_*.test)
-  # contact_sim.test runs the simulator's nodes: only when the sim component is built.
-  list(REMOVE_ITEM SURGSYNC_CONTACT_ROSTESTS test/rostest/contact_sim.test)
-  if("sim" IN_LIST SURGSYNC_COMPONENTS)
-    list(APPEND SURGSYNC_CONTACT_ROSTESTS test/rostest/contact_sim.test)
-  endif()
+  # Tests that also run other components' nodes, registered only when those are built:
+  # <test file>:<component>[,<component>...]
+  set(SURGSYNC_CONTACT_ROSTEST_NEEDS
+    "test/rostest/contact_sim.test:sim"
+    "test/rostest/camera_record_online.test:sim,online_recorder")
+  foreach(entry ${SURGSYNC_CONTACT_ROSTEST_NEEDS})
+    string(REPLACE ":" ";" entry "${entry}")
+    list(GET entry 0 rostest_file)
+    list(GET entry 1 needed)
+    string(REPLACE "," ";" needed "${needed}")
+    list(REMOVE_ITEM SURGSYNC_CONTACT_ROSTESTS ${rostest_file})
+    set(have_all TRUE)
+    foreach(component ${needed})
+      if(NOT component IN_LIST SURGSYNC_COMPONENTS)
+        set(have_all FALSE)
+      endif()
+    endforeach()
+    if(have_all)
+      list(APPEND SURGSYNC_CONTACT_ROSTESTS ${rostest_file})
+    endif()
+  endforeach()
   foreach(rostest_file ${SURGSYNC_CONTACT_ROSTESTS})
     add_rostest(${rostest_file})
   endforeach()

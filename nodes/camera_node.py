@@ -107,16 +107,26 @@ class CameraNode:
         return msg
 
 
+ROSPACK = rospkg.RosPack()
+
+
+def package_path(name):
+    """A package's folder, None when ROS does not know it (for package:// URLs)."""
+    try:
+        return ROSPACK.get_path(name)
+    except rospkg.ResourceNotFound:
+        return None
+
+
 def main():
     rospy.init_node(NODE_NAME)
     try:
-        package_path = rospkg.RosPack().get_path
         defaults = params.load_defaults(f"{package_path('surgsync')}/config/{NODE_NAME}.yaml")
         for name in params.unknown_params(rospy.get_param_names(), rospy.get_name(), defaults):
             rospy.logwarn(f"unknown parameter {name} ignored (known: config/{NODE_NAME}.yaml)")
         config = CameraConfig.from_params(params.read_params(defaults, rospy.get_param), os.environ)
         calibration = camera_info.load_calibration(config.camera_info_url, config.camera_name, package_path)
-    except (CameraConfigError, camera_info.CameraInfoError, params.ParamError, rospkg.ResourceNotFound) as err:
+    except (CameraConfigError, camera_info.CameraInfoError, params.ParamError) as err:
         rospy.logfatal(f"{NODE_NAME}: {err}")
         return 1
     if rospy.get_namespace() == "/":

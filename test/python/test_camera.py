@@ -62,9 +62,7 @@ def test_gst_stamp():
 
 
 def fake_package_path(name):
-    if name != "surgsync":
-        raise KeyError(name)
-    return str(REPO)
+    return str(REPO) if name == "surgsync" else None
 
 
 @pytest.mark.parametrize("url, expected", [

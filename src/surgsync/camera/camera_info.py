@@ -22,9 +22,10 @@ def expand_url(url: str, camera_name: str, ros_home: str) -> str:
     return url.replace("${NAME}", camera_name).replace("${ROS_HOME}", ros_home)
 
 
-def resolve_url(url: str, camera_name: str, package_path: Callable[[str], str],
+def resolve_url(url: str, camera_name: str, package_path: Callable[[str], Optional[str]],
                 ros_home: Optional[str] = None) -> Optional[pathlib.Path]:
-    """The calibration file a URL names, or None for an empty URL."""
+    """The calibration file a URL names, or None for an empty URL. ``package_path(name)`` gives a
+    package's folder, None when there is no such package."""
     if not url:
         return None
     home = ros_home or os.environ.get("ROS_HOME") or str(pathlib.Path.home() / ".ros")
@@ -35,14 +36,14 @@ def resolve_url(url: str, camera_name: str, package_path: Callable[[str], str],
         package, _, relative = url[len("package://"):].partition("/")
         if not package or not relative:
             raise CameraInfoError(f"camera_info_url {url!r}: expected package://<package>/<path>")
-        try:
-            return pathlib.Path(package_path(package)) / relative
-        except Exception as err:  # rospkg.ResourceNotFound and friends: the message is what matters
-            raise CameraInfoError(f"camera_info_url {url!r}: package {package!r} not found") from err
+        folder = package_path(package)
+        if folder is None:
+            raise CameraInfoError(f"camera_info_url {url!r}: package {package!r} not found")
+        return pathlib.Path(folder) / relative
     raise CameraInfoError(f"camera_info_url {url!r}: only file:// and package:// URLs are supported")
 
 
-def load_calibration(url: str, camera_name: str, package_path: Callable[[str], str],
+def load_calibration(url: str, camera_name: str, package_path: Callable[[str], Optional[str]],
                      ros_home: Optional[str] = None) -> Optional[CameraCalibration]:
     path = resolve_url(url, camera_name, package_path, ros_home)
     if path is None:

@@ -67,11 +67,10 @@ def main(argv=None) -> int:
           f"{report['window']['duration_s']:.1f} s recorded")
     for line in report["cut"]:
         print(f"detached_match: cut: {line}")
-    overall = report["latency"].get("all_kinematic_topics")
-    if overall:
-        print(f"detached_match: kinematic latency |stamp - reference| mean {overall['mean_ms']:.3f} ± "
-              f"{overall['std_ms']:.3f} ms, median {overall['median_ms']:.3f} ms, max {overall['max_ms']:.3f} ms "
-              f"over {overall['count']} samples (report: {result.clip_dir / 'match_report.json'})")
+    overall = report["latency_ms"]["all_topics"]
+    print(f"detached_match: latency |stamp - reference| {overall['mean']:.3f} ± {overall['std']:.3f} ms "
+          f"(median {overall['median']:.3f}, p99 {overall['p99']:.3f}, max {overall['max']:.3f}) over "
+          f"{overall['count']} matched samples; report: {result.clip_dir / 'match_report.json'}")
     return 0
 
 

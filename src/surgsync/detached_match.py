@@ -258,31 +258,38 @@ def frame_records(recording: RawRecording, frame: FramePlan, rates_hz: Dict[str,
 
 
 class LatencyStatistics:
-    """|stamp - reference| per topic over every frame and each of the k closest samples, in ms."""
+    """abs(stamp - reference) per stream, in the online recorder's report form (``latency_ms``).
 
-    def __init__(self):
+    ``per_topic`` by stream id ("right", "PSM1/measured_js", ...) and ``all_topics``: count, mean,
+    std, median, p99, max in ms, over every frame and each of the k closest samples; the left camera
+    (the reference) and contact (held) are left out, as in the online report and the paper.
+    """
+
+    def __init__(self, recording: RawRecording):
+        self._stream_ids = {(s.arm, s.clip_topic): s.id for s in recording.kinematics}
         self._deltas_ns: Dict[str, List[int]] = {}
 
     def add(self, frame: FramePlan) -> None:
         for name, stamp in frame.frame_stamps_ns.items():
             if name != "left":
-                self._deltas_ns.setdefault(f"image/{name}", []).append(abs(stamp - frame.reference_ns))
-        for (arm, topic), match in frame.topics.items():
-            self._deltas_ns.setdefault(f"{arm}/{topic}", []).extend(
+                self._deltas_ns.setdefault(name, []).append(abs(stamp - frame.reference_ns))
+        for key, match in frame.topics.items():
+            self._deltas_ns.setdefault(self._stream_ids[key], []).extend(
                 abs(s - frame.reference_ns) for s in match.k_closest_ns)
 
     @staticmethod
     def _summary(deltas_ns) -> dict:
         values_ms = np.asarray(deltas_ns, dtype=float) / 1e6
-        return {"count": int(values_ms.size), "mean_ms": float(values_ms.mean()), "std_ms": float(values_ms.std()),
-                "median_ms": float(np.median(values_ms)), "max_ms": float(values_ms.max())}
+        if values_ms.size == 0:
+            return {"count": 0, "mean": 0.0, "std": 0.0, "median": 0.0, "p99": 0.0, "max": 0.0}
+        return {"count": int(values_ms.size), "mean": float(values_ms.mean()), "std": float(values_ms.std()),
+                "median": float(np.median(values_ms)), "p99": float(np.percentile(values_ms, 99)),
+                "max": float(values_ms.max())}
 
     def summary(self) -> dict:
-        out = {topic: self._summary(deltas) for topic, deltas in sorted(self._deltas_ns.items()) if deltas}
-        kinematic = [np.asarray(d) for t, d in self._deltas_ns.items() if not t.startswith("image/") and d]
-        if kinematic:
-            out["all_kinematic_topics"] = self._summary(np.concatenate(kinematic))
-        return out
+        every = [np.asarray(d, dtype=np.int64) for d in self._deltas_ns.values() if d]
+        return {"per_topic": {stream: self._summary(d) for stream, d in sorted(self._deltas_ns.items())},
+                "all_topics": self._summary(np.concatenate(every) if every else [])}
 
 
 # --- output ------------------------------------------------------------------------------------
@@ -419,7 +426,7 @@ def run_match(raw_dir, data_root, options: MatchOptions,
     rates = arm_rates_hz(recording)
     decoders = {name: _SequentialDecoder(camera) for name, camera in recording.cameras.items()
                 if camera.codec != "mjpeg"}
-    latency = LatencyStatistics()
+    latency = LatencyStatistics(recording)
     in_flight_limit = 2 * options.workers  # bounded memory: at most this many frames' images queued
     completed = resumed_frames
     _WORKER["writer"] = writer
@@ -461,7 +468,7 @@ def run_match(raw_dir, data_root, options: MatchOptions,
         "cut": recording.notes, "clean_stop": recording.clean_stop, "empty_streams": recording.empty_streams,
         "contact_sensors": sorted(recording.contacts), "calibration_from": calibration,
         "hand_eye_files": [p.name for p in hand_eye],
-        "latency": latency.summary(),
+        "latency_ms": latency.summary(),
         "elapsed_s": elapsed_s, "elapsed_per_recorded_s": elapsed_s / recorded_s if recorded_s > 0 else None,
         "resumed_frames": resumed_frames, "workers": options.workers,
     }

@@ -111,8 +111,12 @@ def test_nearest_sample_without_interpolation(tmp_path):
     assert abs(stamp_ns - t_ns) <= 500_000
     assert "interpolation" not in time_syn
     assert len(time_syn["k_closest_stamps"]["ECM"]["measured_js"]) == 3
-    latency = result.report["latency"]["ECM/measured_js"]
-    assert latency["count"] == 3 * result.frames and latency["max_ms"] <= 1.5
+    latency = result.report["latency_ms"]["per_topic"]["ECM/measured_js"]
+    assert latency["count"] == 3 * result.frames and latency["max"] <= 1.5
+    assert set(latency) == {"count", "mean", "std", "median", "p99", "max"}  # the online report's form
+    assert "left" not in result.report["latency_ms"]["per_topic"]
+    assert "PSM1/contact" not in result.report["latency_ms"]["per_topic"]
+    assert result.report["latency_ms"]["all_topics"]["count"] > latency["count"]
 
 
 def test_contact_is_held_between_events(tmp_path):

@@ -24,6 +24,7 @@ import rospy
 import rostest
 from catkin.find_in_workspaces import find_in_workspaces
 from sensor_msgs.msg import Image
+from std_srvs.srv import Trigger
 
 from surgsync import rawlog
 from surgsync.clip import errors, validate_clip
@@ -65,6 +66,17 @@ def newest_raw_dir(data_root):
     return dirs[-1]
 
 
+def wait_for_frames(data_root, count, timeout_s=60):
+    """Until the (only) raw log under data_root has `count` left frames in its timetable."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        time.sleep(0.25)
+        tables = list((pathlib.Path(data_root) / "offline_raw").glob("*/meta/left_timetable.json"))
+        if tables and tables[0].read_text().count("\n") >= count:
+            return
+    raise AssertionError(f"the logger under {data_root} did not write {count} left frames in {timeout_s} s")
+
+
 def run_match(raw_dir, data_root, *extra):
     return subprocess.run([sys.executable, str(REPO / "nodes" / "detached_match.py"), str(raw_dir), "--out",
                            str(data_root), "--no-progress", *extra], capture_output=True, text=True, timeout=240)
@@ -85,7 +97,9 @@ class OfflineLoggerTest(unittest.TestCase):
         for topic in CAMERA_TOPICS.values():  # the simulator is up before the logger starts
             rospy.wait_for_message(topic, Image, timeout=60)
         cls.work = pathlib.Path(tempfile.mkdtemp(prefix="surgsync_offline_rostest_"))
-        logger = start_logger("raw_logger_clean", cls.work, f"_duration:={record_s}")
+        logger = start_logger("raw_logger_clean", cls.work, f"_duration:={record_s}",
+                              f"_hand_eye_dir:={REPO / 'config' / 'hand_eye'}", "_user_id:=5",
+                              "_case_type:=Digital Simulation")
         cls.logger_rc = logger.wait(timeout=record_s + 60)
         cls.raw = newest_raw_dir(cls.work)
         cls.report = json.loads((cls.raw / "meta" / "recording_report.json").read_text())
@@ -102,6 +116,29 @@ class OfflineLoggerTest(unittest.TestCase):
             self.assertTrue((self.raw / "meta" / name).is_file(), name)
         for name in ("left.yaml", "right.yaml", "side.yaml"):
             self.assertTrue((self.raw / "camera_info" / name).is_file(), name)
+
+    def test_meta_data_and_hand_eye_files_reach_the_clip(self):
+        hand_eye = sorted(p.name for p in (REPO / "config" / "hand_eye").glob("*.json"))
+        self.assertTrue(hand_eye)
+        self.assertEqual(sorted(p.name for p in (self.raw / "hand_eye_calibration").iterdir()), hand_eye)
+        self.assertEqual(sorted(p.name for p in (self.clip / "hand_eye_calibration").iterdir()), hand_eye)
+        meta = json.loads((self.clip / "meta_data.json").read_text())
+        self.assertEqual((meta["user_id"], meta["case_type"]), ("5", "Digital Simulation"))
+
+    def test_stop_service_finalizes_the_log(self):
+        data_root = self.work / "service"
+        data_root.mkdir()
+        logger = start_logger("raw_logger_service", data_root)
+        wait_for_frames(data_root, 30)
+        rospy.wait_for_service("/raw_logger_service/stop", timeout=30)
+        response = rospy.ServiceProxy("/raw_logger_service/stop", Trigger)()
+        self.assertTrue(response.success, response.message)
+        self.assertEqual(logger.wait(timeout=60), 0)
+        raw = newest_raw_dir(data_root)
+        report = json.loads((raw / "meta" / "recording_report.json").read_text())
+        self.assertIn("stop", report["stop_reason"])
+        self.assertTrue((raw / "meta" / "end_times.json").is_file())
+        self.assertTrue(rawlog.read_timetable(raw / "meta" / "left_timetable.json").finalized)
 
     def test_frames_written_equal_frames_published(self):
         for name, stem in (("left", "left"), ("right", "right"), ("side", "side1")):
@@ -176,12 +213,7 @@ class OfflineLoggerTest(unittest.TestCase):
         data_root = self.work / "killed"
         data_root.mkdir()
         logger = start_logger("raw_logger_killed", data_root)
-        deadline = time.monotonic() + 60
-        while time.monotonic() < deadline:
-            time.sleep(0.25)
-            tables = list((data_root / "offline_raw").glob("*/meta/left_timetable.json"))
-            if tables and tables[0].read_text().count("\n") >= 120:
-                break
+        wait_for_frames(data_root, 120)
         os.kill(logger.pid, signal.SIGKILL)
         killed_ns = time.time_ns()
         logger.wait(timeout=10)

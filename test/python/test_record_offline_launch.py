@@ -1,0 +1,47 @@
+"""launch/record_offline.launch: every argument reaches its raw_logger parameter (roslaunch
+--dump-params needs no master); sim:=true adds the simulator and the contact bridge."""
+import pathlib
+import shutil
+import subprocess
+
+import pytest
+import yaml
+
+LAUNCH = pathlib.Path(__file__).resolve().parents[2] / "launch" / "record_offline.launch"
+
+
+def _roslaunch(*args):
+    if shutil.which("roslaunch") is None or subprocess.run(["rospack", "find", "surgsync"],
+                                                           capture_output=True).returncode != 0:
+        pytest.skip("surgsync is not on ROS_PACKAGE_PATH: source the workspace (make test does)")
+    result = subprocess.run(["roslaunch", *args, str(LAUNCH)], capture_output=True, text=True, timeout=60)
+    assert result.returncode == 0, result.stderr
+    return result.stdout
+
+
+def _params(*launch_args):
+    return yaml.safe_load(_roslaunch("--dump-params", *launch_args))
+
+
+def test_defaults_come_from_the_yaml_files():
+    params = _params()
+    assert params["/raw_logger/codec"] == "mjpeg"
+    assert params["/raw_logger/flush_period_ms"] == 100
+    assert params["/raw_logger/arms"] == ["PSM1", "PSM2", "ECM"]
+
+
+def test_every_argument_sets_its_parameter():
+    params = _params("arms:=PSM1 ECM", "camera_ns:=/rig", "mono:=true", "side_camera:=true", "data_root:=/data",
+                     "duration:=7", "user_id:=4", "skill_level:=Expert", "case_type:=Ex-vivo", "task:=suturing",
+                     "codec:=ffv1")
+    expected = {"arms": "PSM1 ECM", "camera_ns": "/rig", "mono": True, "side_camera": True, "data_root": "/data",
+                "duration": 7.0, "user_id": "4", "skill_level": "Expert", "case_type": "Ex-vivo",
+                "task": "suturing", "codec": "ffv1"}
+    for name, value in expected.items():
+        assert params[f"/raw_logger/{name}"] == value, name
+
+
+def test_sim_adds_the_simulator_and_contact_bridge():
+    assert _roslaunch("--nodes").split() == ["/raw_logger"]
+    assert sorted(_roslaunch("--nodes", "sim:=true").split()) == ["/camera_sim", "/contact_bridge", "/dvrk_sim",
+                                                                   "/raw_logger"]

@@ -3,6 +3,7 @@
 //   rosrun surgsync topic_rates _duration_s:=5 _topics:="/PSM1/measured_js /side/image_raw"
 // Parameters (config/sim.yaml, topic_rates:): duration_s, settle_s, topics ("" = every advertised
 // topic but /rosout*), json (output file, "" = none). Exit 1 when there is nothing to measure.
+#include <algorithm>
 #include <atomic>
 #include <fstream>
 #include <map>

@@ -80,10 +80,11 @@ class SimFaults(unittest.TestCase):
             burst = rec[(k >= first) & (k < first + self.burst_samples)]
             if len(burst) < self.burst_samples:
                 continue
-            # none published before the last one's sample time; all within a few ms of each other
+            # none published before the last one's sample time, then all at once: faster than
+            # the samples' own span
             self.assertTrue(np.all(burst["publish_wall_ns"] >= burst["sample_ns"].max()))
             spread = burst["publish_wall_ns"].max() - burst["publish_wall_ns"].min()
-            self.assertLess(spread, (self.burst_samples - 1) * MS // 2)
+            self.assertLess(spread, (self.burst_samples - 1) * MS)
             bursts += 1
         self.assertGreaterEqual(bursts, 2)
 

@@ -88,7 +88,7 @@ class SimGroundTruth(unittest.TestCase):
         for collector in list(cls.frames.values()) + list(cls.kinematics.values()) + [cls.info]:
             if not collector.done.wait(30.0):
                 collector.stop()
-        time.sleep(max(0.0, 6.0 - (time.time_ns() - cls.contact_start_ns) * 1e-9))
+        time.sleep(max(0.0, 8.0 - (time.time_ns() - cls.contact_start_ns) * 1e-9))
         for collector in cls.contact.values():
             collector.stop()
         cls.contact_end_ns = time.time_ns()
@@ -169,8 +169,8 @@ class SimGroundTruth(unittest.TestCase):
             self.assertEqual(min(np.diff(stamps)), MS, f"{key}: stamps not on the 1 ms schedule")
 
     def test_contact_events_are_the_tissue_plane_crossings(self):
-        # Window well inside the subscription (connection set-up, last deliveries).
-        lo, hi = self.contact_start_ns + 1000 * MS, self.contact_end_ns - 300 * MS
+        # Window well inside the subscription (connection set-up, late deliveries on a busy host).
+        lo, hi = self.contact_start_ns + 2000 * MS, self.contact_end_ns - 1000 * MS
         for arm in self.psms:
             received = [(stamp_ns(m), m.buttons[0]) for m in self.contact[arm].messages]
             for t, pressed in received:

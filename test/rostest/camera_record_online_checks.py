@@ -20,6 +20,7 @@ import rospy
 import rostest
 from sensor_msgs.msg import CameraInfo, Image, JointState, Joy
 
+from checks_common import Recorder
 from surgsync.clip import validate as clip_validate
 from surgsync.clip.reader import RawClip
 from surgsync.sim import ground_truth
@@ -30,16 +31,27 @@ DATA_ROOT = pathlib.Path(sys.argv[1] if len(sys.argv) > 1 and not sys.argv[1].st
 
 
 #: Streams that must flow before recording starts (the recorder's required ones, and contact).
+CONTACT_PSMS = ("PSM1", "PSM2")
 STREAMS = [("/endoscope/left/image_raw", Image), ("/endoscope/right/image_raw", Image),
            ("/endoscope/left/camera_info", CameraInfo), ("/endoscope/right/camera_info", CameraInfo),
            ("/PSM1/measured_js", JointState), ("/ECM/measured_js", JointState),
            ("/PSM1/contact", Joy), ("/PSM2/contact", Joy)]
 
 
+def wait_for_contact_events(psms, timeout_s=60):
+    """Until the bridge has seen an event of each PSM: before that its state is initial_contact,
+    which the simulator (like the dVRK, events on change only) never confirms."""
+    recorders = {psm: Recorder(f"/{psm}/contact", Joy) for psm in psms}
+    for recorder in recorders.values():
+        recorder.wait_for(lambda m: len({msg.buttons[0] for msg, _ in m}) > 1, "a contact change", timeout_s)
+        recorder.sub.unregister()
+
+
 def record():
     """Run online_recorder (parameters set by the .test) once every stream flows; its output."""
     for topic, msg_type in STREAMS:
         rospy.wait_for_message(topic, msg_type, timeout=60)
+    wait_for_contact_events(CONTACT_PSMS)
     # The sourced workspace's binary (a source-tree search would also find other workspaces' copies).
     found = find_in_workspaces(["libexec"], project="surgsync", path="online_recorder",
                                first_matching_workspace_only=True)
@@ -75,7 +87,8 @@ class CameraRecordOnline(unittest.TestCase):
     def test_clip_is_a_valid_raw_clip(self):
         problems = clip_validate.errors(clip_validate.validate_clip(self.clip.path))
         self.assertEqual(problems, [], "\n".join(str(p) for p in problems))
-        self.assertGreater(len(self.clip), 30, "fewer than 30 frames in 4 s at 30 Hz")
+        report = (self.clip.path / "recording_report.json").read_text()
+        self.assertGreater(len(self.clip), 30, f"fewer than 30 frames in 4 s at 30 Hz; report: {report}")
 
     def test_images_and_calibration_come_from_the_camera_node(self):
         for stream in ("left", "right"):
@@ -94,7 +107,7 @@ class CameraRecordOnline(unittest.TestCase):
         for index in self.clip.indices:
             left_ns = self.clip.time_syn(index)["images"]["left"]
             labels = self.clip.contact(index)
-            for psm in ("PSM1", "PSM2"):
+            for psm in CONTACT_PSMS:
                 window = [ground_truth.in_contact(psm, t, tissue_depth_m=depth_m, seed=seed)
                           for t in (left_ns - CROSSING_MARGIN_NS, left_ns)]
                 if window[0] != window[1]:

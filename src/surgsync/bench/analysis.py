@@ -64,7 +64,7 @@ def _usage_json(run: ProcessRun, recorded_s: float) -> Dict[str, Any]:
             "output": str(run.output) if run.output else None}
 
 
-def _sync_json(stamps: ClipStamps) -> Dict[str, Any]:
+def sync_statistics(stamps: ClipStamps) -> Dict[str, Any]:
     """sync_report's statistics plus the kinematic-only pool (the target's nearest-sample latency)."""
     report = report_for([stamps])
     report["latency"]["kinematic_topics"] = metrics.pooled_latency(stamps.offsets_ns, kinematic=True)
@@ -86,7 +86,7 @@ def analyse_online(runs: ScenarioRuns, run: ProcessRun, published, tolerance: fl
     left_topic = _left_topic(published)
     window = metrics.recorded_window({left_topic: published[left_topic]}, {left_topic: stamps.left_ns}, duration_s)
     result = {"recorder": "online", "window": _window_json(window, duration_s),
-              "usage": _usage_json(run, duration_s), "sync": _sync_json(stamps)}
+              "usage": _usage_json(run, duration_s), "sync": sync_statistics(stamps)}
     if window is not None:
         result["output_rate_hz"] = {"packets": metrics.written_rate_hz(published[left_topic], stamps.left_ns, window)}
         result["frames"] = _delivery_json({left_topic: metrics.delivery(published[left_topic], stamps.left_ns, window)})
@@ -142,7 +142,7 @@ def analyse_detached(match: ProcessRun, raw_recorded_s: Optional[float]) -> Dict
             "recorded_s": recorded_s, "wall_per_recorded_s": match.wall_s / recorded_s if recorded_s else None,
             "cpu_per_recorded_s": match.cpu_s / recorded_s if recorded_s else None,
             "frames": int(stamps.left_ns.size), "output_rate_hz": metrics.stream_rate_hz(stamps.left_ns),
-            "bytes_on_disk": (match.disk or {}).get("allocated"), "sync": _sync_json(stamps)}
+            "bytes_on_disk": (match.disk or {}).get("allocated"), "sync": sync_statistics(stamps)}
 
 
 def read_published(runs: ScenarioRuns) -> Dict[str, np.ndarray]:

@@ -208,7 +208,9 @@ def results_markdown(meta: Mapping[str, Any], results: Mapping[str, Mapping[str,
              f"commit {meta['commit']}; `rosbag record {' '.join(meta['rosbag_options'])}`"
              + (f"; the whole run took {meta['bench_wall_s'] / 60:.1f} min." if meta.get("bench_wall_s") else "."), "",
              "## Scenarios", ""]
-    lines += [f"- **{s['name']}**: {s['description']}" for s in scenarios]
+    loads = meta.get("load_at_scenario_start") or {}
+    lines += [f"- **{s['name']}**: {s['description']}"
+              + (f" (load average at its start: {loads[s['name']]})" if s["name"] in loads else "") for s in scenarios]
     lines += ["", "## Results", "", main_table(results), "",
               "Columns: see the README, section *Benchmarks*. Values in brackets: the simulator fell behind "
               "its nominal rates in that run, so they are not counted.", "",

@@ -88,7 +88,8 @@ def stop_process(process: subprocess.Popen, grace_s: float = STOP_GRACE_S) -> No
             continue
 
 
-def _wait_with_usage(process: subprocess.Popen, timeout_s: float) -> Optional[int]:
+def _wait_for_exit(process: subprocess.Popen, timeout_s: float) -> Optional[int]:
+    """The exit code, or None when the process still runs after timeout_s."""
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
         if process.poll() is not None:
@@ -116,7 +117,7 @@ def measured_run(ros: Ros, name: str, command: Sequence[str], timeout_s: float,
     process = ros.start(name, command)
     try:
         with TreeMonitor(process.pid, period_s=poll_period_s) as monitor:
-            code = _wait_with_usage(process, timeout_s)
+            code = _wait_for_exit(process, timeout_s)
     finally:
         if process.poll() is None:
             stop_process(process)

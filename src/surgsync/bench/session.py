@@ -81,7 +81,7 @@ def analyse_scenario(config: BenchConfig, runs: ScenarioRuns, scripts: "Scripts"
                                                            tolerance, duration)
                 stamps = analysis.bag_sync_stamps(bag)
                 if stamps is not None:
-                    result["sync"] = analysis._sync_json(stamps)
+                    result["sync"] = analysis.sync_statistics(stamps)
                 results[recorder] = result
         except (BenchError, OSError, ValueError, KeyError) as err:
             results[recorder] = {"recorder": recorder, "error": f"analysis failed: {err}"}
@@ -103,10 +103,12 @@ def run_bench(config: BenchConfig, recorders: Sequence[str], work_root: pathlib.
     started = time.monotonic()
     results: Dict[str, Dict[str, Dict[str, Any]]] = {}
     sim_usage: Dict[str, Any] = {}
+    load_at_start: Dict[str, str] = {}
     for offset, scenario in enumerate(config.scenarios):
         work_dir = work_root / scenario.name
         if work_dir.exists():
             shutil.rmtree(work_dir)
+        load_at_start[scenario.name] = _load()
         runs = run_scenario(config, scenario, recorders, work_dir, port + offset, log=log)
         results[scenario.name] = analyse_scenario(config, runs, scripts, log)
         if runs.sim is not None:
@@ -121,7 +123,7 @@ def run_bench(config: BenchConfig, recorders: Sequence[str], work_root: pathlib.
             "machine": machine, "command": command, "commit": commit, "duration_s": config.duration_s,
             "rosbag_options": config.rosbag.record_options(), "recorders": list(recorders),
             "scenarios_1080p": [s["name"] for s in scenarios if s["sim"].get("height", 1080) == 1080],
-            "simulator_usage": sim_usage, "bench_wall_s": time.monotonic() - started}
+            "simulator_usage": sim_usage, "load_at_scenario_start": load_at_start, "bench_wall_s": time.monotonic() - started}
     document = {"meta": meta, "scenarios": scenarios, "results": results, "notes": list(notes)}
     write_results(document, results_dir, stem)
     return document

@@ -1,0 +1,82 @@
+"""surgsync.bench.analysis on synthetic publish logs, recordings and bag stamps (no processes)."""
+import pathlib
+
+import numpy as np
+import pytest
+
+from surgsync.bench import analysis
+from surgsync.bench.runner import ProcessRun, ScenarioRuns
+from surgsync.bench.scenarios import parse_config
+from surgsync.sim.publish_log import RECORD_DTYPE
+
+MS = 1_000_000
+S = 1_000_000_000
+T0 = 1_700_000_000 * S
+LEFT, RIGHT, KIN = "/endoscope/left/image_raw", "/endoscope/right/image_raw", "/PSM1/measured_js"
+
+
+def published(stamps_ns, capture_ns=None):
+    stamps = np.asarray(stamps_ns, dtype=np.int64)
+    records = np.zeros(stamps.size, dtype=RECORD_DTYPE)
+    records["stamp_ns"] = stamps
+    records["sample_ns"] = stamps if capture_ns is None else capture_ns
+    records["publish_wall_ns"] = stamps + MS
+    return records
+
+
+def scenario_runs(tmp_path, stereo_rate_hz=60):
+    config = parse_config({"durations_s": {"full": 4}, "scenarios": [{
+        "name": "t", "sim": {"arms": "PSM1", "stereo_rate_hz": stereo_rate_hz, "enable_side": False},
+        "recorder": {"arms": "PSM1"}}]})
+    return ScenarioRuns(config.scenarios[0], tmp_path, tmp_path / "k", tmp_path / "c", {})
+
+
+def process_run(tmp_path):
+    return ProcessRun("rosbag", 0, 5.0, 2.0, 300_000_000, {1: "record"}, tmp_path / "log", T0,
+                      output=tmp_path / "x.bag", disk={"allocated": 40_000_000, "apparent": 39_000_000, "files": 1})
+
+
+def test_a_recorder_that_loses_every_second_frame_and_no_sample(tmp_path):
+    capture = T0 + (np.arange(600) * S) // 60
+    pub = {LEFT: published(capture + 20 * MS, capture), RIGHT: published(capture + 20 * MS, capture),
+           KIN: published(T0 + np.arange(10_000) * MS), "/IO/IO1/PSM1_contact": published([T0 + 5 * S])}
+    recorded = {LEFT: pub[LEFT]["stamp_ns"][60:360:2], RIGHT: pub[RIGHT]["stamp_ns"][60:360],
+                KIN: pub[KIN]["stamp_ns"][1000:6000]}
+    result = analysis.analyse_recorded_streams(scenario_runs(tmp_path), "rosbag", process_run(tmp_path), pub,
+                                               recorded, tolerance=0.95, duration_s=4.0)
+    assert result["missing_topics"] == []
+    assert result["frames"]["per_topic"][LEFT]["fraction"] == pytest.approx(0.5, abs=0.01)
+    assert result["frames"]["per_topic"][RIGHT]["fraction"] == 1.0
+    assert result["samples"]["fraction"] == 1.0 and result["samples"]["worst_topic"] == KIN
+    assert result["output_rate_hz"][LEFT] == pytest.approx(30.0, abs=0.5)
+    assert result["source"]["kept_up"] and result["source"]["image_hz"][LEFT] == pytest.approx(60, abs=1)
+    assert result["usage"]["cpu_s_per_recorded_s"] == 0.5 and result["usage"]["bytes_per_recorded_s"] == 1e7
+
+
+def test_a_topic_missing_from_disk_counts_as_lost_and_a_slow_source_is_marked(tmp_path):
+    capture = T0 + (np.arange(300) * S) // 30  # the source only managed 30 of the nominal 60 Hz
+    pub = {LEFT: published(capture + 20 * MS, capture), RIGHT: published(capture + 20 * MS, capture),
+           KIN: published(T0 + np.arange(10_000) * MS)}
+    recorded = {LEFT: pub[LEFT]["stamp_ns"][30:200], KIN: pub[KIN]["stamp_ns"][1000:6000]}
+    result = analysis.analyse_recorded_streams(scenario_runs(tmp_path), "rosbag", process_run(tmp_path), pub,
+                                               recorded, tolerance=0.95, duration_s=4.0)
+    assert result["missing_topics"] == [RIGHT]
+    assert result["frames"]["per_topic"][RIGHT]["recorded"] == 0
+    assert result["frames"]["worst_topic"] == RIGHT and result["frames"]["worst_fraction"] == 0.0
+    assert not result["source"]["kept_up"]
+    assert {s["topic"] for s in result["source"]["shortfalls"]} == {LEFT, RIGHT}
+
+
+def test_bag_stamps_become_sync_report_statistics():
+    capture = T0 + (np.arange(60) * S) // 60
+    bag = {"stamps": {LEFT: capture + 20 * MS, RIGHT: capture + 20 * MS + 200_000,
+                      KIN: T0 + np.arange(1200) * MS, "/PSM1/contact": np.array([T0]),
+                      "/endoscope/left/camera_info": capture + 20 * MS},
+           "true": {LEFT: capture, RIGHT: capture}}
+    report = analysis.sync_statistics(analysis.bag_sync_stamps(bag))
+    assert set(report["latency"]["per_topic"]) == {"image_right", "PSM1/measured_js"}
+    assert report["latency"]["per_topic"]["image_right"]["mean_ms"] == pytest.approx(0.2)
+    assert report["latency"]["kinematic_topics"]["max_ms"] <= 0.5
+    assert report["ground_truth_error"]["image_topics"]["max_ms"] == 0.0
+    assert report["ground_truth_error"]["kinematic_topics"]["mean_ms"] == pytest.approx(20.0, abs=0.5)
+    assert analysis.bag_sync_stamps({"stamps": {KIN: np.array([T0])}, "true": {}}) is None

@@ -149,3 +149,10 @@ def test_capture_errors_are_clear():
         GstCapture("videotestsrc ! nosuchelement ! appsink name=surgsync_sink").start()
     with pytest.raises(CaptureError, match="failed to start: .*Cannot identify device '/dev/surgsync_none'"):
         GstCapture("v4l2src device=/dev/surgsync_none ! videoconvert ! appsink name=surgsync_sink").start()
+
+
+def test_capture_with_preroll_delivers_the_first_frame():
+    cfg = config(gscam_config=RED.format(n=2, w=6), image_encoding="bgr8", preroll=True)
+    with GstCapture(cfg.pipeline_description(), start_timeout_s=10, preroll=cfg.preroll) as capture:
+        first = capture.pull(2.0)
+    assert first is not None and first.pts_ns == 0

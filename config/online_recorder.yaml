@@ -3,12 +3,12 @@
 tolerance_ms: 10.0        # a packet is admitted only if every required stream has a sample this close to the left image stamp
 side_tolerance_ms: 20.0   # the side camera's own tolerance (30 Hz: frames 33 ms apart)
 contact_max_age_ms: 500.0 # held contact state: the latest at or before the left stamp, if no older than this
-arrival_wait_ms: 200.0    # a stream with no sample after the left stamp yet: wait this long past stamp + tolerance before deciding
+arrival_wait_ms: 500.0    # a stream with no sample after the left stamp yet: wait this long past stamp + tolerance before deciding
 buffer_span: 1.0          # s of stamps kept per stream (1 kHz kinematics: ~1000 samples)
 queue_size: 16            # matched packets waiting for the writers; when full the oldest is dropped (counted)
 writer_threads: 4         # PNG/JSON writer threads
 png_compression: 1        # 0 (stored: fastest, 3x larger) .. 9 (smallest, slowest)
 png_encoder: libdeflate   # libdeflate (fast, default) | opencv (cv::imencode, 3-4x slower)
 dataset: online           # clips go to <data_root>/<dataset>/<n>/; must start with "online"
-hdf5: false               # HDF5 copy of the clip: not implemented in this version (true is rejected)
+hdf5: false               # also write <clip>/clip.h5 with the same content (after the clip is finished)
 status_period: 1.0        # s between live status lines

@@ -12,7 +12,7 @@
   <arg name="writer_threads" default="" doc="PNG/JSON writer threads (default 4)"/>
   <arg name="png_compression" default="" doc="0..9 (default 1)"/>
   <arg name="data_root" default="" doc="clips go to DATA_ROOT/online/N/ (default ~/surgsync_data)"/>
-  <arg name="hdf5" default="" doc="HDF5 copy of the clip (not implemented: true is rejected)"/>
+  <arg name="hdf5" default="" doc="true: also write CLIP/clip.h5 with the same content"/>
   <arg name="duration" default="" doc="s; stop after this long (0: until q, Ctrl-C or ~stop)"/>
   <arg name="user_id" default=""/>
   <arg name="skill_level" default="" doc="Expert | Intermediate | Novice | Others"/>

@@ -1,5 +1,8 @@
 #include "surgsync/online/online_config.h"
 
+#include <algorithm>
+#include <string>
+
 #include "surgsync/online/png_encoder.h"
 
 namespace surgsync {
@@ -26,6 +29,13 @@ std::string validateOnlineConfig(const OnlineRecorderConfig& c) {
   }
   if (c.arrival_wait_ms < 0.0) return "~arrival_wait_ms must be >= 0";
   if (!(c.buffer_span_s > 0.0)) return "~buffer_span must be > 0 s";
+  // A reference may wait arrival_wait + tolerance; the samples around it must still be buffered.
+  const double longest_wait_ms = c.arrival_wait_ms + std::max(c.tolerance_ms, c.side_tolerance_ms);
+  if (c.buffer_span_s * 1000.0 <= longest_wait_ms) {
+    return "~buffer_span (" + std::to_string(c.buffer_span_s) +
+           " s) must exceed arrival_wait_ms + the largest tolerance (" +
+           std::to_string(longest_wait_ms) + " ms)";
+  }
   if (c.queue_size < 1) return "~queue_size must be >= 1";
   if (c.writer_threads < 1 || c.writer_threads > 64) return "~writer_threads must be in 1..64";
   if (c.png_compression < 0 || c.png_compression > 9) {
@@ -38,7 +48,6 @@ std::string validateOnlineConfig(const OnlineRecorderConfig& c) {
   if (c.dataset.rfind("online", 0) != 0 || c.dataset.find('/') != std::string::npos) {
     return "~dataset '" + c.dataset + "' must be a folder name starting with 'online'";
   }
-  if (c.hdf5) return "~hdf5 output is not implemented in this version; set hdf5:=false";
   if (!(c.status_period_s > 0.0)) return "~status_period must be > 0 s";
   return "";
 }

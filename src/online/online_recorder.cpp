@@ -1,5 +1,6 @@
 #include "surgsync/online/online_recorder.h"
 
+#include <H5public.h>
 #include <libdeflate.h>
 
 #include <algorithm>
@@ -10,6 +11,7 @@
 #include <opencv2/core/version.hpp>
 #include <ros/common.h>
 
+#include "surgsync/online/hdf5_export.h"
 #include "surgsync/online/latency_stats.h"
 #include "surgsync/recorder/calibration_io.h"
 #include "surgsync/recorder/conversions.h"
@@ -311,6 +313,10 @@ void OnlineRecorder::stopAndFinalize(const std::string& reason) {
   // 1. Cut-off: references after it are not recorded; those before it still get their chance to
   //    see the samples that were in flight.
   const int64_t cutoff_ns = nowNs();
+  {
+    std::lock_guard<std::mutex> lock(policy_mutex_);
+    policy_->setCutoff(cutoff_ns);
+  }
   ROS_INFO("online_recorder: stopping (%s); finishing matching up to the cut-off stamp",
            reason.c_str());
   const int64_t settle_ns =
@@ -319,6 +325,10 @@ void OnlineRecorder::stopAndFinalize(const std::string& reason) {
   const auto settle_deadline = std::chrono::steady_clock::now() +
                                std::chrono::nanoseconds(settle_ns) + std::chrono::seconds(1);
   while (nowNs() < cutoff_ns + settle_ns && std::chrono::steady_clock::now() < settle_deadline) {
+    {
+      std::lock_guard<std::mutex> lock(policy_mutex_);
+      if (policy_->pendingBeforeCutoff() == 0) break;  // everything before the cut-off decided
+    }
     std::this_thread::sleep_for(kSyncPeriod);
   }
   // 2. No more input; decide what is left up to the cut-off.
@@ -353,6 +363,13 @@ void OnlineRecorder::stopAndFinalize(const std::string& reason) {
   if (ok && !writeCalibration(&error)) {
     ROS_ERROR("online_recorder: %s", error.c_str());
     ok = false;
+  }
+  if (ok && config_.hdf5) {
+    ROS_INFO("online_recorder: writing the HDF5 copy of %zu frames", frames.size());
+    if (!exportClipToHdf5(clip_->clipDir(), streams_, &error)) {
+      ROS_ERROR("online_recorder: HDF5 copy not written: %s", error.c_str());
+      ok = false;
+    }
   }
   const nlohmann::json report = buildReport(reason, cutoff_ns, frames);
   if (!clip_->writeJson(kReportFile, report, &error)) {
@@ -460,7 +477,8 @@ nlohmann::json OnlineRecorder::buildReport(const std::string& stop_reason, int64
                                   std::to_string(ROS_VERSION_MINOR) + "." +
                                   std::to_string(ROS_VERSION_PATCH)},
                    {"opencv", CV_VERSION},
-                   {"libdeflate", LIBDEFLATE_VERSION_STRING}};
+                   {"libdeflate", LIBDEFLATE_VERSION_STRING},
+                   {"hdf5", H5_VERS_INFO}};
   std::lock_guard<std::mutex> policy_lock(policy_mutex_);
   const SyncStats& stats = policy_->stats();
   json streams = json::array();

@@ -240,3 +240,21 @@ TEST(NearestSyncPolicy, ReferencesBeforeAStreamStartedAreNotMatched) {
   EXPECT_EQ(policy.stats().before_start, 1u);
   EXPECT_EQ(policy.stats().dropped, 0u);
 }
+
+// ref:    R1 .. | cut-off .. R2 R3       R2 was buffered before the stop, R3 arrives after it:
+// a:      a1 ......... a2 ...            both are discarded; R1 is still decided normally
+TEST(NearestSyncPolicy, CutoffDiscardsLaterReferencesButStillDecidesEarlierOnes) {
+  Policy policy = twoStreams();
+  policy.add(1, at(99), 1);
+  policy.add(0, at(100), 0);
+  policy.add(0, at(250), 0);
+  policy.setCutoff(at(200));
+  EXPECT_FALSE(policy.add(0, at(300), 0));
+  EXPECT_EQ(policy.stats().after_cutoff, 2u);
+  EXPECT_EQ(policy.pendingBeforeCutoff(), 1u);
+  policy.add(1, at(101), 2);
+  auto matches = policy.process(at(101));
+  ASSERT_EQ(matches.size(), 1u);
+  EXPECT_EQ(matches[0].reference_ns, at(100));
+  EXPECT_EQ(policy.pendingBeforeCutoff(), 0u);
+}

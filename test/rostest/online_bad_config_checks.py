@@ -16,7 +16,7 @@ CASES = {
     "negative_tolerance": (["_tolerance_ms:=-5"], "~tolerance_ms must be > 0"),
     "bad_png_level": (["_png_compression:=12"], "~png_compression must be in 0..9"),
     "bad_skill_level": (["_skill_level:=novice"], "~skill_level 'novice' is not one of"),
-    "hdf5_not_built": (["_hdf5:=true"], "~hdf5 output is not implemented"),
+    "bad_dataset": (["_dataset:=offline_data"], "~dataset 'offline_data' must be a folder name"),
 }
 
 

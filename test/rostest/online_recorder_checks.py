@@ -20,6 +20,7 @@ import time
 import unittest
 import xmlrpc.client
 
+import h5py
 import numpy as np
 import rosgraph
 import rospy
@@ -115,6 +116,9 @@ class OnlineRecorderClip(unittest.TestCase):
         self.assertEqual(r["packets_admitted"],
                          r["packets_written"] + r["drops"]["queue_overflow"] + r["drops"]["write_failed"])
         self.assertEqual(r["drops"]["write_failed"], 0)
+        # Nothing after the cut-off stamp taken at the stop request.
+        last_left = self.clip.time_syn(self.clip.indices[-1])["images"]["left"]
+        self.assertLessEqual(last_left, r["cutoff_ns"])
 
     def test_report_latency_matches_the_files(self):
         latencies = frame_latencies_ms(self.clip)
@@ -209,6 +213,22 @@ class OnlineRecorderGroundTruth(OnlineRecorderClip):
             if abs(ts["images"]["right"] - left) != abs(right - left):
                 mismatches.append(f"frame {index} right image: {ts['images']['right']} vs {right}")
         self.assertEqual(mismatches, [], "\n".join(mismatches[:20]))
+
+    def test_hdf5_copy_matches_the_clip(self):
+        with h5py.File(self.clip_path / "clip.h5", "r") as h5:
+            self.assertEqual(h5.attrs["format"], b"surgsync-clip-hdf5" if isinstance(h5.attrs["format"], bytes)
+                             else "surgsync-clip-hdf5")
+            self.assertEqual(h5["image/left"].shape[0], len(self.clip))
+            for index in (0, len(self.clip) - 1):
+                for camera in ("left", "right", "side"):
+                    np.testing.assert_array_equal(h5[f"image/{camera}"][index], self.clip.read_image(camera, index))
+                ts = self.clip.time_syn(index)
+                self.assertEqual(int(h5["time_syn/left"][index]), ts["images"]["left"])
+                self.assertEqual(int(h5["time_syn/PSM1_measured_cp"][index]), ts["kinematics"]["PSM1"]["measured_cp"])
+                record = json.loads((self.clip_path / "kinematic" / "PSM2" / f"{index}.json").read_text())[0]
+                np.testing.assert_array_equal(h5["kinematic/PSM2/measured_js/position"][index],
+                                              record["arm"]["measured_data"]["measured_js"]["position"])
+                self.assertEqual(int(h5["annotation/contact_detection/PSM1"][index]), self.clip.contact(index)["PSM1"])
 
     def test_kinematics_within_tolerance_of_true_capture_time(self):
         tolerance_ns = int(self.report["settings"]["tolerance_ms"] * 1e6)

@@ -17,6 +17,7 @@
 #include <algorithm>
 #include <cstdint>
 #include <deque>
+#include <limits>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -109,8 +110,8 @@ class NearestSyncPolicy {
   size_t buffered(size_t stream) const { return buffers_.at(stream).size(); }
   size_t pendingReferences() const { return buffers_[0].size(); }
 
-  // Adds one sample (any arrival order). Returns false when it is rejected: zero stamp, or a
-  // reference not newer than the last decided one.
+  // Adds one sample (any arrival order). Returns false when it is rejected: zero stamp, a
+  // reference not newer than the last decided one, or a reference after the cut-off.
   bool add(size_t stream, int64_t stamp_ns, Payload payload) {
     SyncStreamStats& st = stats_.streams.at(stream);
     if (stamp_ns == 0) {
@@ -120,6 +121,10 @@ class NearestSyncPolicy {
     if (stream == 0) {
       if (decided_any_ && stamp_ns <= last_reference_ns_) {
         ++stats_.out_of_order_references;
+        return false;
+      }
+      if (stamp_ns > cutoff_ns_) {
+        ++stats_.after_cutoff;
         return false;
       }
       ++stats_.references;
@@ -145,13 +150,22 @@ class NearestSyncPolicy {
   // stamps) and returns the admitted ones, oldest first.
   std::vector<Match> process(int64_t now_ns) { return decide(now_ns, /*force=*/false, 0); }
 
-  // At stop: decides every reference stamped at or before `cutoff_ns` with what has arrived and
-  // discards the later ones.
+  // At stop, step 1: references stamped after `cutoff_ns` are discarded from now on (counted);
+  // the earlier ones are still decided normally while their samples arrive.
+  void setCutoff(int64_t cutoff_ns) {
+    cutoff_ns_ = cutoff_ns;
+    while (!buffers_[0].empty() && buffers_[0].back().stamp_ns > cutoff_ns) {
+      buffers_[0].pop_back();
+      ++stats_.after_cutoff;
+    }
+  }
+  // References at or before the cut-off still waiting for a decision.
+  size_t pendingBeforeCutoff() const { return buffers_[0].size(); }
+
+  // At stop, step 2: decides every remaining reference with what has arrived.
   std::vector<Match> flush(int64_t cutoff_ns) {
-    std::vector<Match> out = decide(0, /*force=*/true, cutoff_ns);
-    stats_.after_cutoff += buffers_[0].size();
-    buffers_[0].clear();
-    return out;
+    setCutoff(cutoff_ns);
+    return decide(0, /*force=*/true, cutoff_ns);
   }
 
  private:
@@ -292,6 +306,7 @@ class NearestSyncPolicy {
   int64_t buffer_span_ns_;
   int64_t arrival_wait_ns_;
   bool decided_any_ = false;
+  int64_t cutoff_ns_ = std::numeric_limits<int64_t>::max();
   int64_t last_reference_ns_ = 0;
   SyncStats stats_;
 };

@@ -16,14 +16,14 @@ struct OnlineRecorderConfig {
   double tolerance_ms = 10.0;          // required streams: max |stamp - left image stamp|
   double side_tolerance_ms = 20.0;     // side camera (a 30 Hz camera is never nearer than 16.7 ms)
   double contact_max_age_ms = 500.0;   // held contact state: oldest usable (heartbeat 10 Hz)
-  double arrival_wait_ms = 200.0;      // how long past stamp + tolerance a sample may be in transit
+  double arrival_wait_ms = 500.0;      // how long past stamp + tolerance a sample may be in transit
   double buffer_span_s = 1.0;          // per-stream buffer bound, in stamp time
   int queue_size = 16;                 // packets waiting for the writers (1080p stereo: ~12 MB each)
   int writer_threads = 4;
   int png_compression = 1;             // 0 (stored) .. 9
   std::string png_encoder = "libdeflate";  // libdeflate | opencv
   std::string dataset = "online";      // clip folder under data_root; must start with "online"
-  bool hdf5 = false;                   // one HDF5 file per clip besides the raw clip
+  bool hdf5 = false;                   // also write <clip>/clip.h5 (hdf5_export.h) at the end
   double status_period_s = 1.0;        // live status line on the console
 };
 

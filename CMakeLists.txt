@@ -29,6 +29,7 @@ foreach(component ${SURGSYNC_COMPONENTS})
   include(cmake/${component}.cmake)
 endforeach()
 include(cmake/contact.cmake)
+include(cmake/reliability.cmake)
 include(cmake/python_nodes.cmake)
 
 install(DIRECTORY launch config DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})

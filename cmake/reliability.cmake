@@ -1,0 +1,1 @@
+# reliability tests (fault injection); owner: reliability part

@@ -24,6 +24,7 @@
   <depend>roslib</depend>
   <depend>yaml-cpp</depend>
   <depend>topic_tools</depend>
+  <depend>hdf5</depend>
 
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-opencv</exec_depend>

@@ -17,7 +17,8 @@ if(CATKIN_ENABLE_TESTING)
   # Writers and the camera pipeline against real files: no master needed.
   catkin_add_gtest(test_raw_logger_lib
     test/gtest/test_raw_kinematics_writer.cpp
-    test/gtest/test_camera_recorder.cpp)
+    test/gtest/test_camera_recorder.cpp
+    test/gtest/test_kinematic_stream_log.cpp)
   if(TARGET test_raw_logger_lib)
     target_link_libraries(test_raw_logger_lib surgsync_offline ${GTEST_MAIN_LIBRARIES})
   endif()

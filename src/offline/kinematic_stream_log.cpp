@@ -1,6 +1,5 @@
 #include "surgsync/offline/kinematic_stream_log.h"
 
-#include <algorithm>
 #include <limits>
 #include <type_traits>
 #include <variant>
@@ -20,11 +19,12 @@ bool appendGroup(const Container& source, uint32_t count, std::vector<double>* v
 
 }  // namespace
 
-uint32_t jointCountOf(const recorder::KinematicSample& sample) {
+KinLogLayout layoutOfFirstSample(KinMessageType type, const recorder::KinematicSample& sample) {
   const auto* joints = std::get_if<recorder::JointStateData>(&sample.data);
-  if (!joints) return 0;
-  return static_cast<uint32_t>(
-      std::max({joints->position.size(), joints->velocity.size(), joints->effort.size()}));
+  if (type != KinMessageType::JointState || !joints) return kinLogLayoutFor(type, 0);
+  return {type,
+          {static_cast<uint32_t>(joints->position.size()), static_cast<uint32_t>(joints->velocity.size()),
+           static_cast<uint32_t>(joints->effort.size())}};
 }
 
 bool kinematicRecordValues(const recorder::KinematicSample& sample, const KinLogLayout& layout,
@@ -56,9 +56,9 @@ KinematicStreamLog::KinematicStreamLog(std::string path, std::string topic, KinM
                                        int64_t flush_period_ns)
     : path_(std::move(path)), topic_(std::move(topic)), type_(type), flush_period_ns_(flush_period_ns) {}
 
-RawKinematicsWriter& KinematicStreamLog::writerFor(uint32_t joint_count) {
+RawKinematicsWriter& KinematicStreamLog::writerFor(const KinLogLayout& layout) {
   if (!writer_) {
-    layout_ = kinLogLayoutFor(type_, joint_count);
+    layout_ = layout;
     writer_ = std::make_unique<RawKinematicsWriter>(path_, topic_, layout_, flush_period_ns_);
   }
   return *writer_;
@@ -66,7 +66,7 @@ RawKinematicsWriter& KinematicStreamLog::writerFor(uint32_t joint_count) {
 
 bool KinematicStreamLog::append(const recorder::KinematicSample& sample, int64_t now_ns) {
   std::lock_guard<std::mutex> lock(mutex_);
-  RawKinematicsWriter& writer = writerFor(jointCountOf(sample));
+  RawKinematicsWriter& writer = writer_ ? *writer_ : writerFor(layoutOfFirstSample(type_, sample));
   const bool matches = kinematicRecordValues(sample, layout_, &values_);
   if (!matches) ++length_mismatches_;
   writer.append(sample.stamp_ns, sample.receive_ns, values_, now_ns);
@@ -75,7 +75,7 @@ bool KinematicStreamLog::append(const recorder::KinematicSample& sample, int64_t
 
 bool KinematicStreamLog::append(const recorder::ContactSample& sample, int64_t now_ns) {
   std::lock_guard<std::mutex> lock(mutex_);
-  RawKinematicsWriter& writer = writerFor(0);
+  RawKinematicsWriter& writer = writer_ ? *writer_ : writerFor(kinLogLayoutFor(type_, 0));
   values_.assign(1, sample.in_contact ? 1.0 : 0.0);
   writer.append(sample.stamp_ns, sample.receive_ns, values_, now_ns);
   return type_ == KinMessageType::Contact;

@@ -18,8 +18,10 @@ namespace offline {
 // Returns false (values still filled) when the sample's lengths differ from the layout.
 bool kinematicRecordValues(const recorder::KinematicSample& sample, const KinLogLayout& layout,
                            std::vector<double>* values);
-// The joint count a JointState sample implies (the longest of position/velocity/effort).
-uint32_t jointCountOf(const recorder::KinematicSample& sample);
+// The layout a topic's first sample fixes: for joint states the length of each of position,
+// velocity and effort as that message has them (the dVRK may leave effort empty: that group is then
+// 0 long, not NaN-filled); the fixed layout for the other types.
+KinLogLayout layoutOfFirstSample(KinMessageType type, const recorder::KinematicSample& sample);
 
 struct KinematicStreamStats {
   uint64_t samples = 0;
@@ -43,7 +45,7 @@ class KinematicStreamLog {
   const std::string& path() const { return path_; }
 
  private:
-  RawKinematicsWriter& writerFor(uint32_t joint_count);
+  RawKinematicsWriter& writerFor(const KinLogLayout& layout);
 
   std::string path_;
   std::string topic_;

@@ -305,11 +305,10 @@ int OnlineRecorder::run() {
       last_status = now;
     }
   }
-  stopAndFinalize(stop_->reason());
-  return 0;
+  return stopAndFinalize(stop_->reason()) ? 0 : 1;
 }
 
-void OnlineRecorder::stopAndFinalize(const std::string& reason) {
+bool OnlineRecorder::stopAndFinalize(const std::string& reason) {
   // 1. Cut-off: references after it are not recorded; those before it still get their chance to
   //    see the samples that were in flight.
   const int64_t cutoff_ns = nowNs();
@@ -387,6 +386,7 @@ void OnlineRecorder::stopAndFinalize(const std::string& reason) {
            report["rate_hz"]["mean"].get<double>(), report["rate_hz"]["std"].get<double>(),
            all["mean"].get<double>(), all["std"].get<double>(), all["median"].get<double>(),
            all["p99"].get<double>(), all["max"].get<double>(), clip_->clipDir().c_str(), kReportFile);
+  return ok;
 }
 
 bool OnlineRecorder::writeCalibration(std::string* error) {

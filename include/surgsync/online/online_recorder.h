@@ -41,7 +41,7 @@ class OnlineRecorder {
   // nothing.
   bool configure();
   // Creates the clip, subscribes, records until a stop is requested, finalizes. Needs a running
-  // spinner (ros::AsyncSpinner). Returns the process exit code.
+  // spinner (ros::AsyncSpinner). Returns the process exit code (1: the clip was not finalized).
   int run();
 
  private:
@@ -54,7 +54,8 @@ class OnlineRecorder {
   void emit(std::vector<Policy::Match>&& matches);
   void writerLoop();
   void printStatus(double elapsed_s);
-  void stopAndFinalize(const std::string& reason);
+  // Returns false when the clip could not be finalized (it keeps its in-progress marker).
+  bool stopAndFinalize(const std::string& reason);
   bool writeCalibration(std::string* error);
   nlohmann::json buildReport(const std::string& stop_reason, int64_t cutoff_ns,
                              const std::vector<FrameStamps>& frames) const;

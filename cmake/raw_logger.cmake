@@ -42,3 +42,7 @@ if(CATKIN_ENABLE_TESTING)
     add_rostest(${rostest_file} DEPENDENCIES raw_logger)
   endforeach()
 endif()
+
+# Benchmark of the video path alone (no ROS): bench/raw_logger_encode_bench.cpp.
+add_executable(raw_logger_encode_bench bench/raw_logger_encode_bench.cpp)
+target_link_libraries(raw_logger_encode_bench surgsync_offline)

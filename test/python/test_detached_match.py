@@ -2,6 +2,10 @@
 resume, crash cuts and the clear errors."""
 import json
 import math
+import os
+import pathlib
+import subprocess
+import sys
 
 import cv2
 import numpy as np
@@ -237,3 +241,30 @@ def test_topic_fields_leave_out_missing_groups():
     fields = detached_match.topic_fields(detached_match.KinMessageType.JOINT_STATE, (2, 2, 0), values)
     assert fields == {"position": [1.0, 2.0]}
     assert not math.isnan(sum(fields["position"]))
+
+
+def _cli(*args):
+    script = pathlib.Path(__file__).resolve().parents[2] / "nodes" / "detached_match.py"
+    env = dict(os.environ, PYTHONPATH=str(script.parents[1] / "src"))
+    return subprocess.run([sys.executable, str(script), *map(str, args), "--no-progress", "--workers", "1"],
+                          capture_output=True, text=True, timeout=120, env=env)
+
+
+def test_cli_errors_are_one_line_without_traceback(tmp_path):
+    result = _cli(tmp_path / "nowhere")
+    assert result.returncode == 2
+    assert result.stderr.strip().splitlines() == [f"detached_match: error: {tmp_path / 'nowhere'}: no such raw "
+                                                  "log folder"]
+    raw = factory.make_raw_log(tmp_path)
+    (raw / "kin" / "PSM1_measured_js.bin").write_bytes(b"garbage" * 10)
+    result = _cli(raw, "--out", tmp_path)
+    assert result.returncode == 2 and "Traceback" not in result.stderr
+    assert "PSM1_measured_js.bin: bad magic" in result.stderr
+
+
+def test_cli_matches_and_prints_the_summary(tmp_path):
+    raw = factory.make_raw_log(tmp_path, clean=False)
+    result = _cli(raw, "--out", tmp_path, "--fps", "10")
+    assert result.returncode == 0, result.stderr
+    assert "detached_match: note: the logger did not stop cleanly" in result.stderr
+    assert "frames at 10.000 Hz" in result.stdout and "latency |stamp - reference|" in result.stdout

@@ -51,15 +51,6 @@ json twistJson(const TwistData& twist, NonFiniteCounter* nf) {
   return {{"linear", finiteList(twist.linear, nf)}, {"angular", finiteList(twist.angular, nf)}};
 }
 
-const char* blockName(ArmBlock block) {
-  switch (block) {
-    case ArmBlock::kMeasured: return "measured_data";
-    case ArmBlock::kSetpoint: return "setpoint_data";
-    case ArmBlock::kJaw: return "jaw";
-  }
-  return "";
-}
-
 }  // namespace
 
 json stampJson(int64_t stamp_ns) {
@@ -91,7 +82,7 @@ json kinematicJson(const std::string& arm, const std::vector<StreamSpec>& stream
     if (spec.arm_row->block == ArmBlock::kJaw) {
       jaw_block[spec.arm_row->json_key] = value;
     } else {
-      arm_block[blockName(spec.arm_row->block)][spec.arm_row->json_key] = value;
+      arm_block[recorder::armBlockName(spec.arm_row->block)][spec.arm_row->json_key] = value;
     }
   }
   // measured_cp.velocity is the measured_cv twist, linear first.
@@ -125,7 +116,7 @@ json timeSynJson(const std::vector<StreamSpec>& streams, const Packet& packet) {
     if (spec.camera_row) {
       out[spec.camera_row->stamp_key] = stampJson(stamp_ns);
     } else if (spec.arm_row) {
-      kinematics[spec.arm][blockName(spec.arm_row->block)][spec.arm_row->stamp_key] =
+      kinematics[spec.arm][recorder::armBlockName(spec.arm_row->block)][spec.arm_row->stamp_key] =
           stampJson(stamp_ns);
     } else if (spec.kind == SampleKind::kContact) {
       contact_stamps[spec.arm] = stampJson(stamp_ns);

@@ -226,12 +226,8 @@ bool exportClipToHdf5(const std::string& clip_dir, const std::vector<StreamSpec>
           stamp = &time_syn[spec.camera_row->stamp_key];
         } else if (spec.arm_row) {
           const json::json_pointer pointer("/Kinematics_set_1/" + spec.arm + "/" +
-                                           (spec.arm_row->block == recorder::ArmBlock::kJaw
-                                                ? std::string("jaw")
-                                                : spec.arm_row->block == recorder::ArmBlock::kMeasured
-                                                      ? std::string("measured_data")
-                                                      : std::string("setpoint_data")) +
-                                           "/" + spec.arm_row->stamp_key);
+                                           recorder::armBlockName(spec.arm_row->block) + "/" +
+                                           spec.arm_row->stamp_key);
           if (time_syn.contains(pointer)) stamp = &time_syn[pointer];
         } else if (spec.kind == recorder::SampleKind::kContact &&
                    time_syn["contact_stamps"].contains(spec.arm)) {

@@ -5,6 +5,15 @@
 namespace surgsync {
 namespace recorder {
 
+const char* armBlockName(ArmBlock block) {
+  switch (block) {
+    case ArmBlock::kMeasured: return "measured_data";
+    case ArmBlock::kSetpoint: return "setpoint_data";
+    case ArmBlock::kJaw: return "jaw";
+  }
+  return "";
+}
+
 const std::vector<ArmTopicRow>& armTopicTable() {
   static const std::vector<ArmTopicRow> table = {
       {"measured_js", SampleKind::kJointState, ArmBlock::kMeasured, "measured_js",

@@ -12,6 +12,8 @@ enum class SampleKind { kJointState, kPose, kTwist, kImage, kContact };
 
 // Where a per-arm topic sits in the raw clip's kinematic/<ARM>/<i>.json and time_syn/<i>.json.
 enum class ArmBlock { kMeasured, kSetpoint, kJaw };
+// The block's key in the raw clip JSON: "measured_data", "setpoint_data", "jaw".
+const char* armBlockName(ArmBlock block);
 
 struct ArmTopicRow {
   const char* topic_suffix;  // relative to /<ARM>/, e.g. "local/measured_cp"

@@ -29,6 +29,9 @@ install(TARGETS surgsync_online online_recorder
 # PNG encoder timing at 1080p (prints numbers; not a test): rosrun surgsync png_encode_bench
 add_executable(png_encode_bench bench/png_encode_bench.cpp)
 target_link_libraries(png_encode_bench surgsync_online)
+# Writer-pool packets/s at 1080p without ROS: rosrun surgsync online_writer_bench
+add_executable(online_writer_bench bench/online_writer_bench.cpp)
+target_link_libraries(online_writer_bench surgsync_online)
 
 if(CATKIN_ENABLE_TESTING)
   # Matching policy, queue, PNG encoder, clip writer and report: no master needed.

@@ -1,5 +1,6 @@
 #include "surgsync/sim/param_helpers.h"
 
+#include <algorithm>
 #include <sstream>
 
 #include <ros/package.h>
@@ -21,6 +22,10 @@ std::optional<std::vector<Arm>> parseArmList(const std::string& text, const std:
     const std::optional<Arm> arm = armFromName(word);
     if (!arm) {
       ROS_FATAL("~%s: unknown arm '%s' (use PSM1, PSM2, PSM3, ECM)", param.c_str(), word.c_str());
+      return std::nullopt;
+    }
+    if (std::find(arms.begin(), arms.end(), *arm) != arms.end()) {
+      ROS_FATAL("~%s: arm '%s' listed twice", param.c_str(), word.c_str());
       return std::nullopt;
     }
     arms.push_back(*arm);

@@ -7,7 +7,7 @@ import pytest
 import yaml
 
 from surgsync.sim import calibration, ground_truth, publish_log
-from surgsync.sim.trajectory import PSMS
+from surgsync.sim.trajectory import DEFAULT_SEED, PSMS
 
 EPOCH_NS = 1_796_000_000_000_000_000
 
@@ -37,6 +37,13 @@ def test_shipped_config_is_what_the_generator_writes(tmp_path):
         load = json.loads if rel.endswith(".json") else yaml.safe_load
         _numbers_equal(load((tmp_path / rel).read_text()),
                        load((calibration.CONFIG_DIR / rel).read_text()), rel)
+
+
+def test_python_defaults_match_the_node_parameters():
+    params = ground_truth.simulator_parameters()
+    assert params["dvrk_sim"]["seed"] == DEFAULT_SEED == params["camera_sim"]["seed"]
+    assert params["camera_sim"]["arms"] == params["dvrk_sim"]["arms"]
+    assert 0.05 < params["dvrk_sim"]["tissue_depth_m"] < 0.2
 
 
 def test_stereo_files_agree():

@@ -11,9 +11,11 @@ Calibration and hand-eye come from the same config files the simulator nodes rea
 from __future__ import annotations
 
 import functools
+import pathlib
 from typing import Optional, Tuple, Union
 
 import numpy as np
+import yaml
 
 from surgsync.sim import calibration
 from surgsync.sim.calibration import CameraCalibration
@@ -25,7 +27,6 @@ TIME_CODE_CRC_CELLS = 16
 TIME_CODE_CELLS = len(TIME_CODE_SYNC) + TIME_CODE_DATA_CELLS + TIME_CODE_CRC_CELLS
 STRIPE_HEIGHT_DIVISOR = 48
 MIN_STRIPE_HEIGHT_PX = 8
-DEFAULT_TISSUE_DEPTH_M = 0.104  # config/sim.yaml dvrk_sim/tissue_depth_m
 # Colours of the tool-tip discs camera_sim draws (BGR; src/sim/scene_renderer.cpp). The tissue
 # texture never produces these exact values, so an exact-colour mask finds a disc.
 TIP_MARKER_COLOURS_BGR = {"PSM1": (255, 255, 0), "PSM2": (0, 255, 0), "PSM3": (255, 0, 255)}
@@ -112,6 +113,16 @@ def decode_capture_time_ns(image_bgr: np.ndarray) -> int:
 
 
 @functools.lru_cache(maxsize=None)
+def simulator_parameters(config_dir: Optional[str] = None) -> dict:
+    """config/sim.yaml: the nodes' parameter defaults ({"dvrk_sim": {...}, "camera_sim": {...}})."""
+    path = (calibration.CONFIG_DIR if config_dir is None else pathlib.Path(config_dir)) / "sim.yaml"
+    try:
+        return yaml.safe_load(path.read_text())
+    except (OSError, yaml.YAMLError) as err:
+        raise GroundTruthError(f"{path}: cannot read the simulator parameters ({err})") from err
+
+
+@functools.lru_cache(maxsize=None)
 def load_camera(camera: str, config_dir: Optional[str] = None,
                 image_size: Optional[Tuple[int, int]] = None) -> CameraCalibration:
     """The calibration of camera 'left', 'right' or 'side', optionally scaled to (width, height)."""
@@ -163,8 +174,11 @@ def tip_marker_radius_px(arm: str, t_ns: int, camera: str = "left", *,
     return min(TIP_MARKER_RADIUS_PX[1], max(TIP_MARKER_RADIUS_PX[0], radius))
 
 
-def in_contact(arm: str, t_ns: int, *, tissue_depth_m: float = DEFAULT_TISSUE_DEPTH_M,
+def in_contact(arm: str, t_ns: int, *, tissue_depth_m: Optional[float] = None,
                seed: int = DEFAULT_SEED, config_dir: Optional[str] = None) -> bool:
-    """The simulated contact input of the PSM at t_ns (tip deeper than the tissue plane)."""
+    """The simulated contact input of the PSM at t_ns: tip deeper than the tissue plane
+    (default: dvrk_sim's tissue_depth_m in config/sim.yaml)."""
+    if tissue_depth_m is None:
+        tissue_depth_m = simulator_parameters(config_dir)["dvrk_sim"]["tissue_depth_m"]
     return bool(true_tip_camera_m(arm, t_ns, "left", seed=seed, config_dir=config_dir)[2]
                 > tissue_depth_m)

@@ -15,14 +15,17 @@ MS = 1_000_000
 
 
 def _dump_tool() -> pathlib.Path:
-    """The C++ reference printer built by the catkin workspace (make build)."""
-    workspaces = [pathlib.Path(os.environ["SURGSYNC_WS"])] if "SURGSYNC_WS" in os.environ else []
-    workspaces += sorted(REPO_ROOT.glob(".ws*"))
-    candidates = [ws / "devel" / "lib" / "surgsync" / "sim_trajectory_dump" for ws in workspaces]
-    built = [c for c in candidates if c.exists()]
+    """The C++ reference printer of the workspace under test ($SURGSYNC_WS, set by make test),
+    else the newest one built in this checkout."""
+    relative = pathlib.Path("devel") / "lib" / "surgsync" / "sim_trajectory_dump"
+    if "SURGSYNC_WS" in os.environ:
+        tool = pathlib.Path(os.environ["SURGSYNC_WS"]) / relative
+        if not tool.exists():
+            pytest.fail(f"{tool} not built: run `make build`")
+        return tool
+    built = [ws / relative for ws in REPO_ROOT.glob(".ws*") if (ws / relative).exists()]
     if not built:
-        pytest.fail("sim_trajectory_dump not built: run `make build` (looked in "
-                    + ", ".join(str(c) for c in candidates) + ")")
+        pytest.fail("sim_trajectory_dump not built: run `make build`")
     return max(built, key=lambda p: p.stat().st_mtime)
 
 

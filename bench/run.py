@@ -85,7 +85,8 @@ def main(argv=None) -> int:
             work_root = args.work_dir or pathlib.Path(tmp)
             document = run_bench(config, recorders, work_root, args.port, args.results_dir, stem, command.strip(),
                                  git_commit(),
-                                 Scripts(BENCH_DIR.parent / "nodes" / "detached_match.py", BENCH_DIR / "bag_stamps.py"),
+                                 Scripts(BENCH_DIR.parent / "nodes" / "detached_match.py", BENCH_DIR / "bag_stamps.py",
+                                         BENCH_DIR.parent / "launch"),
                                  keep_data=args.keep_data, notes=notes,
                                  log=lambda line: print(line, flush=True))
     except BenchError as err:

@@ -80,3 +80,20 @@ def test_bag_stamps_become_sync_report_statistics():
     assert report["ground_truth_error"]["image_topics"]["max_ms"] == 0.0
     assert report["ground_truth_error"]["kinematic_topics"]["mean_ms"] == pytest.approx(20.0, abs=0.5)
     assert analysis.bag_sync_stamps({"stamps": {KIN: np.array([T0])}, "true": {}}) is None
+
+
+def test_recorder_reports_give_what_reached_the_recorder_and_what_it_dropped():
+    online = {"wall_time_s": 5.0, "packets_written": 50, "drops": {"match_total": 76, "queue_overflow": 2},
+              "streams": [{"topic": LEFT, "messages": 150}, {"topic": KIN, "messages": 5000}]}
+    assert analysis.online_intake(online) == {"received_hz": {LEFT: 30.0}, "written_hz": {LEFT: 10.0},
+                                              "dropped_in_recorder": {"match": 76, "queue": 2}}
+    offline = {"wall_time_s": 2.0, "cameras": {
+        "left": {"topic": LEFT, "frames_received": 120, "frames_written": 117, "frames_dropped": 3},
+        "right": {"topic": RIGHT, "frames_received": 116, "frames_written": 115, "frames_dropped": 1}}}
+    assert analysis.offline_intake(offline) == {"received_hz": {LEFT: 60.0, RIGHT: 58.0},
+                                                "written_hz": {LEFT: 58.5, RIGHT: 57.5},
+                                                "dropped_in_recorder": {"queue": 4}}
+
+
+def test_a_missing_recorder_report_leaves_the_loss_unattributed(tmp_path):
+    assert analysis.offline_intake_of(tmp_path) is None

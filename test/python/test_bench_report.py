@@ -65,3 +65,17 @@ def test_paper_comparison_gives_ours_over_paper():
     assert "| 10 | 60.000 | 6.000 |" in row
     no_side = report.paper_comparison("no-side", results()["paper"], side_camera=False)
     assert "| offline: left frames on disk per s (Hz) | 15 | 60.000 | 4.000 |" in no_side
+
+
+def test_intake_rows_put_published_received_and_written_side_by_side():
+    data = results()
+    data["paper"]["offline"]["source"]["image_hz"] = {"/endoscope/left/image_raw": 59.0}
+    data["paper"]["offline"]["intake"] = {"received_hz": {"/endoscope/left/image_raw": 40.0},
+                                          "written_hz": {"/endoscope/left/image_raw": 39.0},
+                                          "dropped_in_recorder": {"queue": 0}}
+    data["paper"]["online"]["intake"] = {"received_hz": {"/endoscope/left/image_raw": 55.0},
+                                         "written_hz": {"/endoscope/left/image_raw": 14.0},
+                                         "dropped_in_recorder": {"match": 12, "queue": None}}
+    rows = report.intake_rows(data)
+    assert ["paper", "online", "L", "-", "55.0", "14.0", "match 12"] in rows
+    assert ["paper", "offline", "L", "59.0", "40.0", "39.0", "queue 0"] in rows

@@ -10,6 +10,7 @@ from typing import Any, Dict, Mapping, Optional
 
 import numpy as np
 
+from ..clip.io import read_json
 from ..raw_recording import RawRecording
 from ..sim.publish_log import PublishLog, read_publish_log
 from ..sync_report import ClipStamps, read_clip_stamps, report_for
@@ -19,6 +20,8 @@ from .runner import ProcessRun, ScenarioRuns
 from .scenarios import Scenario
 
 LEFT_SUFFIX = "/left/image_raw"
+ONLINE_REPORT = "recording_report.json"
+OFFLINE_REPORT = "meta/recording_report.json"
 
 
 def merged_publish_logs(*logs: PublishLog) -> Dict[str, np.ndarray]:
@@ -81,12 +84,42 @@ def _window_json(window: Optional[Window], duration_s: float) -> Dict[str, Any]:
     return {"start_ns": window.start_ns, "end_ns": window.end_ns, "duration_s": window.duration_s}
 
 
+def online_intake(report: Mapping[str, Any]) -> Dict[str, Any]:
+    """From the online recorder's recording_report.json, per second of its run: the messages of each
+    image stream it received, the packets it wrote, and its drops by cause. What the recorder never
+    received was lost in transport; what it received and did not write, it dropped itself."""
+    wall_s = float(report["wall_time_s"])
+    images = {s["topic"]: s["messages"] / wall_s for s in report.get("streams", [])
+              if str(s.get("topic", "")).endswith("/image_raw")}
+    drops = report.get("drops") or {}
+    return {"received_hz": images, "written_hz": {t: report["packets_written"] / wall_s for t in images},
+            "dropped_in_recorder": {"match": drops.get("match_total"), "queue": drops.get("queue_overflow")}}
+
+
+def offline_intake(report: Mapping[str, Any]) -> Dict[str, Any]:
+    """From the raw logger's meta/recording_report.json, per second of its run: frames each camera
+    received and wrote, and the frames its encoder queues dropped."""
+    wall_s = float(report["wall_time_s"])
+    cameras = report.get("cameras") or {}
+    return {"received_hz": {c["topic"]: c["frames_received"] / wall_s for c in cameras.values()},
+            "written_hz": {c["topic"]: c["frames_written"] / wall_s for c in cameras.values()},
+            "dropped_in_recorder": {"queue": sum(int(c.get("frames_dropped") or 0) for c in cameras.values())}}
+
+
+def _intake(path, reader) -> Optional[Dict[str, Any]]:
+    try:
+        return reader(read_json(path))
+    except (OSError, ValueError, KeyError, TypeError, ZeroDivisionError):
+        return None  # the report is the recorder's own; without it the loss is not attributed
+
+
 def analyse_online(runs: ScenarioRuns, run: ProcessRun, published, tolerance: float, duration_s: float):
     stamps = read_clip_stamps(run.output, ground_truth=True)
     left_topic = _left_topic(published)
     window = metrics.recorded_window({left_topic: published[left_topic]}, {left_topic: stamps.left_ns}, duration_s)
     result = {"recorder": "online", "window": _window_json(window, duration_s),
-              "usage": _usage_json(run, duration_s), "sync": sync_statistics(stamps)}
+              "usage": _usage_json(run, duration_s), "sync": sync_statistics(stamps),
+              "intake": _intake(run.output / ONLINE_REPORT, online_intake)}
     if window is not None:
         result["output_rate_hz"] = {"packets": metrics.written_rate_hz(published[left_topic], stamps.left_ns, window)}
         result["frames"] = _delivery_json({left_topic: metrics.delivery(published[left_topic], stamps.left_ns, window)})
@@ -112,6 +145,10 @@ def analyse_recorded_streams(runs: ScenarioRuns, recorder: str, run: ProcessRun,
                                             for t, s in in_log.items() if t not in cameras})
         result["source"] = source_summary(runs.scenario, published, window, tolerance)
     return result
+
+
+def offline_intake_of(raw_dir) -> Optional[Dict[str, Any]]:
+    return _intake(raw_dir / OFFLINE_REPORT, offline_intake)
 
 
 def offline_recorded_stamps(raw_dir) -> Dict[str, np.ndarray]:

@@ -158,6 +158,31 @@ def _target(name: str, result: Optional[Mapping[str, Any]], value: Optional[floa
     return [name, goal, _num(value, 3), status]
 
 
+def intake_rows(results: Mapping[str, Mapping[str, Mapping[str, Any]]]) -> List[List[str]]:
+    """Per run and camera: published by the simulator (in the recording window), received and written
+    by the recorder (per second of its run, from its own report; start-up included, so a little low),
+    and what the recorder itself dropped: loss before the recorder is transport."""
+    rows = []
+    for scenario, by_recorder in results.items():
+        for recorder, result in by_recorder.items():
+            intake = result.get("intake")
+            if "error" in result or not intake:
+                continue
+            source = _get(result, "source", "image_hz") or {}
+            written = intake.get("written_hz") or {}
+            dropped = ", ".join(f"{k} {v}" for k, v in (intake.get("dropped_in_recorder") or {}).items() if v is not None)
+            for topic, received in sorted((intake.get("received_hz") or {}).items()):
+                rows.append([scenario, recorder, camera_short(topic), _num(source.get(topic), 1), _num(received, 1),
+                             _num(written.get(topic), 1), dropped or "-"])
+    return rows
+
+
+def intake_table(results) -> str:
+    return markdown_table(("scenario", "recorder", "camera", "published (Hz)", "received by the recorder (Hz)",
+                           "written (Hz; online: packets)", "dropped inside the recorder (count)"),
+                          intake_rows(results))
+
+
 def targets(results: Mapping[str, Mapping[str, Mapping[str, Any]]], scenarios_1080p: Sequence[str]) -> List[List[str]]:
     rows = []
     for scenario in scenarios_1080p:
@@ -214,7 +239,11 @@ def results_markdown(meta: Mapping[str, Any], results: Mapping[str, Mapping[str,
     lines += ["", "## Results", "", main_table(results), "",
               "Columns: see the README, section *Benchmarks*. Values in brackets: the simulator fell behind "
               "its nominal rates in that run, so they are not counted.", "",
-              "## Targets", "", targets_table(results, meta["scenarios_1080p"]), ""]
+              "## Targets", "", targets_table(results, meta["scenarios_1080p"]), "",
+              "## Where frames were lost", "",
+              "Frames the recorder process never received were lost in the ROS transport (the publisher "
+              "drops when a subscriber's socket is not drained); the recorder's own drops are counted in its report.",
+              "", intake_table(results), ""]
     for s in scenarios:
         if s["name"] in results:
             lines += [f"## Paper figures beside ours: {s['name']}", "",

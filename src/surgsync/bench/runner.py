@@ -198,8 +198,10 @@ def _wait_for_file(path: pathlib.Path, timeout_s: float, process: subprocess.Pop
 
 
 def run_scenario(config: BenchConfig, scenario: Scenario, recorders: Sequence[str], work_dir: pathlib.Path,
-                 port: int, log=print) -> ScenarioRuns:
-    """Start a master and the simulator, record with each recorder in turn, stop everything."""
+                 port: int, launch_dir: pathlib.Path, log=print) -> ScenarioRuns:
+    """Start a master and the simulator, record with each recorder in turn, stop everything.
+    Launch files are given by path: `roslaunch surgsync <file>` refuses to choose when a workspace
+    link inside the package makes the same file appear twice."""
     work_dir.mkdir(parents=True, exist_ok=True)
     log_dir = work_dir / "logs"
     log_dir.mkdir(exist_ok=True)
@@ -213,10 +215,10 @@ def run_scenario(config: BenchConfig, scenario: Scenario, recorders: Sequence[st
             if roscore.poll() is not None or time.monotonic() > deadline:
                 raise BenchError(f"roscore on port {port} did not come up (port in use?); log: {log_dir}/roscore.log")
             time.sleep(0.2)
-        sim_command = ["roslaunch", "surgsync", "sim.launch", "output:=log", f"publish_log:={kin_log}",
+        sim_command = ["roslaunch", str(launch_dir / "sim.launch"), "output:=log", f"publish_log:={kin_log}",
                        f"camera_publish_log:={camera_log}"] + scenario.sim_launch_args()
         with running(ros, "sim", sim_command) as sim, \
-                running(ros, "contact_bridge", ["roslaunch", "surgsync", "contact_bridge.launch"]):
+                running(ros, "contact_bridge", ["roslaunch", str(launch_dir / "contact_bridge.launch")]):
             _wait_for_file(kin_log, 30, sim, log_dir / "sim.log")
             _wait_for_file(camera_log, 30, sim, log_dir / "sim.log")
             sim_monitor = TreeMonitor(sim.pid, period_s=0.5)
@@ -227,7 +229,7 @@ def run_scenario(config: BenchConfig, scenario: Scenario, recorders: Sequence[st
                     data_root = work_dir / recorder
                     try:
                         result.runs[recorder] = _record(ros, config, scenario, recorder, data_root,
-                                                        [kin_log, camera_log])
+                                                        [kin_log, camera_log], launch_dir)
                     except BenchError as err:
                         result.errors[recorder] = str(err)
                         log(f"bench: {scenario.name}: {recorder} failed: {err}")
@@ -238,7 +240,7 @@ def run_scenario(config: BenchConfig, scenario: Scenario, recorders: Sequence[st
 
 
 def _record(ros: Ros, config: BenchConfig, scenario: Scenario, recorder: str, data_root: pathlib.Path,
-            publish_logs: Sequence[pathlib.Path]) -> ProcessRun:
+            publish_logs: Sequence[pathlib.Path], launch_dir: pathlib.Path) -> ProcessRun:
     duration = config.duration_s
     timeout_s = duration + 90  # start-up, and the writers' backlog at the stop
     data_root.mkdir(parents=True, exist_ok=True)
@@ -253,7 +255,7 @@ def _record(ros: Ros, config: BenchConfig, scenario: Scenario, recorder: str, da
                              + f"; log: {run.log_path}")
         run.output = bag
     else:
-        command = (["roslaunch", "surgsync", RECORDER_LAUNCH[recorder], f"data_root:={data_root}",
+        command = (["roslaunch", str(launch_dir / RECORDER_LAUNCH[recorder]), f"data_root:={data_root}",
                     f"duration:={duration:g}", "output:=screen"] + scenario.recorder_launch_args())
         run = measured_run(ros, recorder, command, timeout_s)
         run.output = single_child(data_root / RECORDER_DATASET[recorder], f"{recorder} recording")

@@ -26,6 +26,7 @@ class Scripts:
 
     detached_match: pathlib.Path  # nodes/detached_match.py
     bag_stamps: pathlib.Path  # bench/bag_stamps.py
+    launch_dir: pathlib.Path  # launch/ of the package
 
 
 def machine_info() -> Dict[str, Any]:
@@ -70,6 +71,7 @@ def analyse_scenario(config: BenchConfig, runs: ScenarioRuns, scripts: "Scripts"
             elif recorder == "offline":
                 recorded = analysis.offline_recorded_stamps(run.output)
                 result = analysis.analyse_recorded_streams(runs, recorder, run, published, recorded, tolerance, duration)
+                result["intake"] = analysis.offline_intake_of(run.output)
                 match = run_detached_match(scripts.detached_match, run.output, runs.work_dir / recorder, runs.scenario.detached_match_fps,
                                            runs.work_dir / "logs", timeout_s=max(600.0, 20 * duration))
                 match_window = (read_json(match.output / DETACHED_REPORT).get("window") or {}).get("duration_s")
@@ -109,7 +111,7 @@ def run_bench(config: BenchConfig, recorders: Sequence[str], work_root: pathlib.
         if work_dir.exists():
             shutil.rmtree(work_dir)
         load_at_start[scenario.name] = _load()
-        runs = run_scenario(config, scenario, recorders, work_dir, port + offset, log=log)
+        runs = run_scenario(config, scenario, recorders, work_dir, port + offset, scripts.launch_dir, log=log)
         results[scenario.name] = analyse_scenario(config, runs, scripts, log)
         if runs.sim is not None:
             sim_usage[scenario.name] = {"cpu_s": runs.sim.cpu_s, "peak_rss_bytes": runs.sim.peak_rss_bytes}

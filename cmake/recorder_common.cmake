@@ -8,6 +8,7 @@ add_library(surgsync_recorder_common
   src/recorder/calibration_io.cpp
   src/recorder/conversions.cpp
   src/recorder/file_io.cpp
+  src/recorder/meta_data.cpp
   src/recorder/recorder_config.cpp
   src/recorder/samples.cpp
   src/recorder/stop_control.cpp

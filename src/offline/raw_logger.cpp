@@ -15,6 +15,7 @@
 #include "surgsync/recorder/calibration_io.h"
 #include "surgsync/recorder/conversions.h"
 #include "surgsync/recorder/file_io.h"
+#include "surgsync/recorder/meta_data.h"
 #include "surgsync/recorder/time_units.h"
 
 namespace surgsync {
@@ -94,24 +95,7 @@ double cpuSeconds() {
 
 bool makeDir(const std::string& path) { return ::mkdir(path.c_str(), 0755) == 0 || errno == EEXIST; }
 
-nlohmann::json nullIfEmpty(const std::string& text) { return text.empty() ? nlohmann::json() : nlohmann::json(text); }
-
 }  // namespace
-
-nlohmann::json metaDataJson(const recorder::MetaData& meta) {
-  nlohmann::json tools = nlohmann::json::object();
-  for (const char* psm : {"PSM1", "PSM2"}) {
-    const auto it = meta.tools.find(psm);
-    tools[psm] = it == meta.tools.end() ? nlohmann::json() : nullIfEmpty(it->second);
-  }
-  return {{"user_id", nullIfEmpty(meta.user_id)},
-          {"operator_skill_level", nullIfEmpty(meta.skill_level)},
-          {"case_type", nullIfEmpty(meta.case_type)},
-          {"tool", tools},
-          {"failure", nlohmann::json::array()},
-          {"recovery", nlohmann::json::array()},
-          {"task", nullIfEmpty(meta.task)}};
-}
 
 nlohmann::json xmlRpcToJson(XmlRpc::XmlRpcValue& value) {
   switch (value.getType()) {
@@ -364,7 +348,7 @@ void RawLogger::writeStartFiles() {
   }
   writeJson(metaPath("streams.json"), {{"format_version", 1}, {"streams", manifest}});
   writeJson(metaPath("start_times.json"), {{"recording", stampJson(start_ns_)}});
-  writeJson(metaPath("meta_data.json"), metaDataJson(config_.meta));
+  writeJson(metaPath("meta_data.json"), recorder::metaDataJson(config_.meta, "surgsync raw_logger"));
   XmlRpc::XmlRpcValue parameters;
   nlohmann::json config_json = nlohmann::json::object();
   if (private_nh_.getParam("", parameters)) config_json = xmlRpcToJson(parameters);

@@ -142,19 +142,5 @@ json contactJson(const std::vector<StreamSpec>& streams, const Packet& packet) {
 json nullPhaseJson() { return {{"phase", nullptr}}; }
 json nullStepJson() { return {{"step", nullptr}}; }
 
-json metaDataJson(const recorder::MetaData& meta, const std::string& recorder_version) {
-  auto orNull = [](const std::string& text) { return text.empty() ? json(nullptr) : json(text); };
-  json tools = {{"PSM1", nullptr}, {"PSM2", nullptr}};
-  for (const auto& [arm, tool] : meta.tools) tools[arm] = orNull(tool);
-  return {{"user_id", orNull(meta.user_id)},
-          {"operator_skill_level", orNull(meta.skill_level)},
-          {"case_type", orNull(meta.case_type)},
-          {"tool", tools},
-          {"failure", json::array()},
-          {"recovery", json::array()},
-          {"task", orNull(meta.task)},
-          {"recorder", recorder_version}};
-}
-
 }  // namespace online
 }  // namespace surgsync

@@ -16,6 +16,7 @@
 #include "surgsync/recorder/calibration_io.h"
 #include "surgsync/recorder/conversions.h"
 #include "surgsync/recorder/file_io.h"
+#include "surgsync/recorder/meta_data.h"
 #include "surgsync/recorder/time_units.h"
 
 #ifndef SURGSYNC_VERSION
@@ -101,7 +102,7 @@ bool OnlineRecorder::start() {
     ROS_FATAL("online_recorder: %s", error.c_str());
     return false;
   }
-  if (!clip_->writeJson("meta_data.json", metaDataJson(config_.common.meta, recorderVersion()),
+  if (!clip_->writeJson("meta_data.json", recorder::metaDataJson(config_.common.meta, recorderVersion()),
                         &error)) {
     ROS_FATAL("online_recorder: %s", error.c_str());
     return false;

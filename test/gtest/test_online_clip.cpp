@@ -17,6 +17,7 @@
 #include "surgsync/online/latency_stats.h"
 #include "surgsync/online/png_encoder.h"
 #include "surgsync/online/recording_report.h"
+#include "surgsync/recorder/meta_data.h"
 #include "surgsync/recorder/time_units.h"
 
 using namespace surgsync::online;

@@ -79,8 +79,6 @@ class RawLogger {
   bool stopped_ = false;
 };
 
-// meta_data.json fields (raw-clip-format.md) from the launch args; "" becomes null.
-nlohmann::json metaDataJson(const recorder::MetaData& meta);
 // Any ROS parameter tree as JSON (for meta/config.json).
 nlohmann::json xmlRpcToJson(XmlRpc::XmlRpcValue& value);
 

@@ -37,8 +37,6 @@ nlohmann::json contactJson(const std::vector<recorder::StreamSpec>& streams, con
 nlohmann::json nullPhaseJson();  // {"phase": null}
 nlohmann::json nullStepJson();   // {"step": null}
 
-// meta_data.json from the launch arguments; "" becomes null.
-nlohmann::json metaDataJson(const recorder::MetaData& meta, const std::string& recorder_version);
 
 }  // namespace online
 }  // namespace surgsync

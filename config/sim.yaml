@@ -8,7 +8,7 @@ dvrk_sim:
   rate_hz: 1000.0               # publishing rate of every arm topic (dvrk_console_json -p 0.001)
   cp_message_type: PoseStamped  # PoseStamped (dVRK >= 2.2) or TransformStamped (older dVRK)
   setpoint_lead_ms: 5.0         # setpoint_* are the trajectory this much ahead of measured_*
-  tissue_depth_m: 0.104         # contact while the tip is deeper than this along the left camera axis
+  tissue_depth_m: &tissue_depth 0.104  # the tissue plane's depth along the left camera axis: contact while the tip is deeper
   contact_fill_stamp: false     # false: contact events have stamp 0, as the real dVRK IO (stamp on arrival)
   publish_log: ""               # file recording every published sample (surgsync.sim.publish_log); "" = off
   rate_log_period_s: 5.0        # seconds between achieved-rate log lines
@@ -26,6 +26,7 @@ camera_sim:
   seed: *seed
   arms: *arms                   # the PSMs among them are drawn
   hand_eye_dir: *hand_eye_dir
+  tissue_depth_m: *tissue_depth # the textured tissue plane drawn behind the tools
   publish_log: ""               # file recording every published image (stamp, true capture time); "" = off
   rate_log_period_s: 5.0        # seconds between achieved-rate log lines
   enable_stereo: true           # publish the stereo endoscope

@@ -12,7 +12,7 @@ mkdir -p "${ROS_LOG_DIR}"
 report="$(mktemp /tmp/surgsync-demo-rates.XXXXXX.json)"
 launch_log="${ROS_LOG_DIR}/demo_sim_launch.log"
 
-roslaunch -p "${port}" surgsync sim.launch output:=log "$@" >"${launch_log}" 2>&1 &
+roslaunch -p "${port}" "${SURGSYNC_ROOT}/launch/sim.launch" output:=log "$@" >"${launch_log}" 2>&1 &
 launch_pid=$!
 stop_sim() {
   if kill -0 "${launch_pid}" 2>/dev/null; then

@@ -50,6 +50,11 @@ bool CameraSimNode::configure() {
   const std::optional<std::vector<Arm>> arms =
       parseArmList(readParam<std::string>(private_nh_, "arms", "PSM1 PSM2 ECM"), "arms");
   if (!arms) return false;
+  tissue_.depth_m = readParam<double>(private_nh_, "tissue_depth_m", tissue_.depth_m);
+  if (!(tissue_.depth_m > 0.0)) {
+    ROS_FATAL("camera_sim: ~tissue_depth_m must be > 0");
+    return false;
+  }
   for (Arm arm : *arms) {
     if (armSpec(arm).is_psm) drawn_arms_.push_back(arm);
   }
@@ -130,8 +135,7 @@ bool CameraSimNode::addStream(const std::string& stream_name, const std::string&
       ROS_FATAL("camera_sim: %s", err.what());
       return false;
     }
-    view->renderer = std::make_unique<SceneRenderer>(model, std::move(tools),
-                                                     seed_ + log_topics->size());
+    view->renderer = std::make_unique<SceneRenderer>(model, std::move(tools), seed_, tissue_);
     const std::string base = view_names.size() > 1 ? ns + "/" + view_name : ns;
     view->info = cameraInfoFromModel(model, view_name + "_camera");
     view->images = std::make_unique<WireImagePool>(view->info.header.frame_id, width_px, height_px);

@@ -69,11 +69,27 @@ cv::Mat makeTissueTexture(int width_px, int height_px, uint64_t seed) {
   return texture;
 }
 
+cv::Mat renderTissuePlane(const CameraModel& camera, const TissuePlane& plane, uint64_t seed) {
+  const int side_px = static_cast<int>(std::lround(2.0 * plane.half_extent_m / plane.metres_per_px));
+  const cv::Mat texture = makeTissueTexture(side_px, side_px, seed);
+  // texture pixel (u, v) <-> left-camera point A (u, v, 1): (s u - e, s v - e, depth)
+  const double s = plane.metres_per_px, e = plane.half_extent_m;
+  const cv::Matx33d a(s, 0, -e, 0, s, -e, 0, 0, plane.depth_m);
+  // camera pixel ~ K (R X + T) = K (R A + T e3^T) (u, v, 1)
+  cv::Matx33d m = camera.rotation_from_left * a;
+  for (int r = 0; r < 3; ++r) m(r, 2) += camera.translation_from_left_m[r];
+  const cv::Matx33d homography = camera.camera_matrix * m;
+  cv::Mat view;
+  cv::warpPerspective(texture, view, cv::Mat(homography), cv::Size(camera.width_px, camera.height_px),
+                      cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar(40, 30, 60));
+  return view;
+}
+
 SceneRenderer::SceneRenderer(const CameraModel& camera, std::vector<SceneTool> tools,
-                             uint64_t seed)
+                             uint64_t seed, const TissuePlane& plane)
     : camera_(camera),
       tools_(std::move(tools)),
-      background_(makeTissueTexture(camera.width_px, camera.height_px, seed)) {}
+      background_(renderTissuePlane(camera, plane, seed)) {}
 
 void SceneRenderer::markDirty(std::vector<cv::Rect>& dirty, const cv::Rect& rect) const {
   const cv::Rect clipped = rect & cv::Rect(0, 0, camera_.width_px, camera_.height_px);

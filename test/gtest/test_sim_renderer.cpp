@@ -121,3 +121,32 @@ TEST(SimRenderer, HandEyeReaderAcceptsTheBareFragment) {
 }  // namespace
 }  // namespace sim
 }  // namespace surgsync
+
+namespace surgsync {
+namespace sim {
+namespace {
+
+// The tissue is one plane seen by every camera: the right view is the left one shifted by the
+// disparity f * B / depth.
+TEST(SimRenderer, StereoViewsOfTheTissueHaveThePlanesDisparity) {
+  const CameraModel left = loadCameraCalibration(kConfigDir + "/calibration/left.yaml");
+  const CameraModel right = loadCameraCalibration(kConfigDir + "/calibration/right.yaml");
+  const TissuePlane plane;
+  const cv::Mat left_view = renderTissuePlane(left, plane, 9);
+  const cv::Mat right_view = renderTissuePlane(right, plane, 9);
+  const double disparity_px =
+      left.camera_matrix(0, 0) * -right.translation_from_left_m[0] / plane.depth_m;
+  const cv::Rect patch(900, 500, 120, 80);
+  cv::Mat score;
+  cv::matchTemplate(right_view, left_view(patch), score, cv::TM_CCOEFF_NORMED);
+  cv::Point best;
+  double best_score = 0;
+  cv::minMaxLoc(score, nullptr, &best_score, nullptr, &best);
+  EXPECT_GT(best_score, 0.95);
+  EXPECT_NEAR(patch.x - best.x, disparity_px, 1.0);
+  EXPECT_EQ(best.y, patch.y);
+}
+
+}  // namespace
+}  // namespace sim
+}  // namespace surgsync

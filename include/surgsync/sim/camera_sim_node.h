@@ -64,6 +64,7 @@ class CameraSimNode {
   uint64_t seed_ = 0;
   std::string hand_eye_dir_;
   std::vector<Arm> drawn_arms_;
+  TissuePlane tissue_;
   std::vector<std::unique_ptr<CameraStream>> streams_;
   std::vector<std::thread> threads_;
   std::unique_ptr<PublishLogWriter> publish_log_;

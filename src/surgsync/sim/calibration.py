@@ -136,7 +136,7 @@ ENDOSCOPE_D = (-0.03, 0.01, 0.0, 0.0, 0.0)
 BASELINE_M = 0.005
 SIDE_K = np.array([[1300.0, 0.0, 960.0], [0.0, 1300.0, 540.0], [0.0, 0.0, 1.0]])
 SIDE_D = (0.0, 0.0, 0.0, 0.0, 0.0)
-SIDE_CENTRE_IN_LEFT_M = np.array([0.22, -0.10, 0.02])
+SIDE_CENTRE_IN_LEFT_M = np.array([0.10, -0.08, -0.05])  # in front of the tissue, 40 deg oblique
 
 
 def _normalized(v) -> np.ndarray:

@@ -69,9 +69,11 @@ class SimGroundTruth(unittest.TestCase):
         cls.lead_ns = int(round(rospy.get_param("/dvrk_sim/setpoint_lead_ms") * MS))
         cls.tissue_depth_m = rospy.get_param("/dvrk_sim/tissue_depth_m")
         cls.log_path = rospy.get_param("/dvrk_sim/publish_log")
+        cls.camera_log_path = rospy.get_param("/camera_sim/publish_log")
         cls.psms = ("PSM1", "PSM2")
         topics = {"left": "/endoscope/left/image_raw", "right": "/endoscope/right/image_raw",
                   "side": "/side/image_raw"}
+        cls.image_topics = topics
         # frames spread over ~3 s, so that the tools are seen in several configurations
         cls.frames = {cam: Collector(t, Image, 6, queue_size=1, every=12 if cam != "side" else 6)
                       for cam, t in topics.items()}
@@ -195,6 +197,17 @@ class SimGroundTruth(unittest.TestCase):
         counts = log.counts()
         self.assertGreater(counts["/PSM2/jaw/measured_js"], 1000)
         self.assertIn("/IO/IO1/PSM1_contact", log.topics)
+
+    def test_camera_publish_log_gives_each_frames_capture_time(self):
+        log = publish_log.read_publish_log(self.camera_log_path)
+        self.assertEqual(set(log.topics), set(self.image_topics.values()))
+        for camera, collector in self.frames.items():
+            records = log.topic_records(self.image_topics[camera])
+            capture_by_stamp = dict(zip(records["stamp_ns"].tolist(), records["sample_ns"].tolist()))
+            for msg in collector.messages:
+                image = np.frombuffer(msg.data, np.uint8).reshape(msg.height, msg.width, 3)
+                self.assertEqual(capture_by_stamp[stamp_ns(msg)],
+                                 ground_truth.decode_capture_time_ns(image), camera)
 
 
 if __name__ == "__main__":

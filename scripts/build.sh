@@ -1,12 +1,26 @@
 #!/usr/bin/env bash
-# Create (once) an out-of-tree catkin workspace inside the repo that links this package, and
-# build it in Release with the system interpreter. The workspace (build/ws/) is ignored by git.
+# Create an out-of-tree catkin workspace inside the repo (build/ws/, ignored by git) that links
+# this package, and build it in Release with the system interpreter.
+#
+# The package in the workspace is a folder of links, one per top-level entry of the repository,
+# not one link to the whole repository: that would put the workspace inside its own package, and
+# roslaunch/rostest (which follow links while searching a package) would find every launch file
+# again through build/ws/src/surgsync/build/ws/src/surgsync/... without end.
 set -euo pipefail
 source "$(dirname "$0")/common.sh"
+package="${SURGSYNC_WS}/src/surgsync"
 mkdir -p "${SURGSYNC_WS}/src"
-if [ ! -e "${SURGSYNC_WS}/src/surgsync" ]; then
-  ln -s "${SURGSYNC_ROOT}" "${SURGSYNC_WS}/src/surgsync"
-fi
+[ -L "${package}" ] && rm "${package}"  # the earlier layout: one link to the repository
+mkdir -p "${package}"
+# The top-level entry that holds the workspace itself (build/ by default) is left out.
+relative="${SURGSYNC_WS#"${SURGSYNC_ROOT}"/}"
+workspace_entry="${relative%%/*}"
+for entry in "${SURGSYNC_ROOT}"/*; do
+  name="$(basename "${entry}")"
+  [ "${name}" = "${workspace_entry}" ] && continue
+  ln -sfn "${entry}" "${package}/${name}"
+done
+find "${package}" -maxdepth 1 -xtype l -delete  # entries removed from the repository
 if [ ! -f "${SURGSYNC_WS}/src/CMakeLists.txt" ]; then
   ln -s /usr/share/catkin/cmake/toplevel.cmake "${SURGSYNC_WS}/src/CMakeLists.txt"
 fi

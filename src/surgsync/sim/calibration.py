@@ -9,17 +9,18 @@ file gives camera (left endoscope) <- PSM base; the dVRK variant is diag(-1, -1,
 from __future__ import annotations
 
 import json
-import math
 import pathlib
 import sys
 from typing import NamedTuple, Optional, Sequence, Tuple
 
 import numpy as np
-import yaml
+
+from ..clip import calibration as clip_calibration
+from ..clip.errors import ClipError
 
 CAMERAS = ("left", "right", "side")
 CONFIG_DIR = pathlib.Path(__file__).resolve().parents[3] / "config"
-DVRK_FLIP = np.diag([-1.0, -1.0, 1.0, 1.0])
+DVRK_FLIP = clip_calibration.DVRK_FLIP
 
 
 class CalibrationError(ValueError):
@@ -68,49 +69,27 @@ class CameraCalibration(NamedTuple):
                 float(k[1, 1]) * yd + float(k[1, 2]))
 
 
-def _matrix(root: dict, key: str, rows: int, cols: int, path) -> np.ndarray:
-    node = root.get(key)
-    data = node.get("data") if isinstance(node, dict) else None
-    if not isinstance(data, list) or len(data) != rows * cols:
-        raise CalibrationError(f"{path}: '{key}' must be a {rows}x{cols} matrix {{rows, cols, data}}")
-    return np.array(data, dtype=float).reshape(rows, cols)
-
-
 def load_camera_calibration(path) -> CameraCalibration:
-    """Read a camera YAML (camera_info + R_stereo/T_stereo)."""
+    """Read a camera YAML (camera_info + R_stereo/T_stereo) through the clip format's reader."""
     try:
-        root = yaml.safe_load(pathlib.Path(path).read_text())
-    except (OSError, yaml.YAMLError) as err:
-        raise CalibrationError(f"{path}: cannot read camera calibration ({err})") from err
-    if not isinstance(root, dict) or "image_width" not in root or "image_height" not in root:
-        raise CalibrationError(f"{path}: image_width and image_height are required")
+        calib = clip_calibration.read_camera_yaml(path)
+    except ClipError as err:
+        raise CalibrationError(str(err)) from err
+    if calib.D.size != 5:
+        raise CalibrationError(f"{path}: distortion_coefficients must hold 5 plumb_bob values")
     return CameraCalibration(
-        camera_name=str(root.get("camera_name", "")),
-        width_px=int(root["image_width"]), height_px=int(root["image_height"]),
-        camera_matrix=_matrix(root, "camera_matrix", 3, 3, path),
-        distortion=tuple(_matrix(root, "distortion_coefficients", 1, 5, path).ravel()),
-        rectification=_matrix(root, "rectification_matrix", 3, 3, path),
-        projection=_matrix(root, "projection_matrix", 3, 4, path),
-        rotation_from_left=_matrix(root, "R_stereo", 3, 3, path),
-        translation_from_left_m=_matrix(root, "T_stereo", 3, 1, path).ravel())
+        camera_name=calib.camera_name, width_px=calib.width, height_px=calib.height,
+        camera_matrix=calib.K, distortion=tuple(float(v) for v in calib.D),
+        rectification=calib.R, projection=calib.P, rotation_from_left=calib.R_stereo,
+        translation_from_left_m=np.asarray(calib.T_stereo, dtype=float).ravel())
 
 
 def load_hand_eye(path) -> np.ndarray:
-    """camera <- PSM base (4x4) from a ``<PSM>-registration-open-cv.json`` file; accepts the bare
-    ``"base-frame": {...}`` fragment some real files are."""
+    """camera <- PSM base (4x4) from a registration file (either variant, or a bare fragment)."""
     try:
-        text = pathlib.Path(path).read_text().strip()
-    except OSError as err:
-        raise CalibrationError(f"{path}: cannot open hand-eye file ({err})") from err
-    if not text.startswith("{"):
-        text = "{" + text + "}"
-    try:
-        matrix = np.array(json.loads(text)["base-frame"]["transform"], dtype=float)
-    except (ValueError, KeyError, TypeError) as err:
-        raise CalibrationError(f"{path}: malformed hand-eye file ({err})") from err
-    if matrix.shape != (4, 4):
-        raise CalibrationError(f"{path}: transform must be 4x4")
-    return matrix
+        return clip_calibration.read_hand_eye(path)
+    except ClipError as err:
+        raise CalibrationError(f"malformed hand-eye file: {err}") from err
 
 
 def camera_yaml_path(camera: str, config_dir=None) -> pathlib.Path:
@@ -166,25 +145,11 @@ def _side_extrinsics() -> Tuple[np.ndarray, np.ndarray]:
     return r, -r @ SIDE_CENTRE_IN_LEFT_M
 
 
-def _yaml_matrix(name: str, m: np.ndarray) -> str:
-    m = np.atleast_2d(m)
-    data = ", ".join(repr(float(v)) for v in m.ravel())
-    return f"{name}:\n  rows: {m.shape[0]}\n  cols: {m.shape[1]}\n  data: [{data}]\n"
-
-
-def _camera_yaml(name, k, d, projection, rotation, translation) -> str:
-    return (f"image_width: {WIDTH_PX}\nimage_height: {HEIGHT_PX}\ncamera_name: {name}\n"
-            + _yaml_matrix("camera_matrix", k)
-            + "distortion_model: plumb_bob\n"
-            + _yaml_matrix("distortion_coefficients", np.array(d))
-            + _yaml_matrix("rectification_matrix", np.eye(3))
-            + _yaml_matrix("projection_matrix", projection)
-            + _yaml_matrix("R_stereo", rotation)
-            + _yaml_matrix("T_stereo", np.asarray(translation).reshape(3, 1)))
-
-
-def _skew(t) -> np.ndarray:
-    return np.array([[0.0, -t[2], t[1]], [t[2], 0.0, -t[0]], [-t[1], t[0], 0.0]])
+def _camera(name, k, d, projection, rotation, translation) -> clip_calibration.CameraCalibration:
+    return clip_calibration.CameraCalibration(
+        width=WIDTH_PX, height=HEIGHT_PX, camera_name=name, K=np.asarray(k, dtype=float),
+        D=np.asarray(d, dtype=float), R=np.eye(3), P=projection, R_stereo=rotation,
+        T_stereo=np.asarray(translation, dtype=float))
 
 
 def write_default_config(config_dir) -> None:
@@ -198,31 +163,22 @@ def write_default_config(config_dir) -> None:
     p_right[0, 3] = ENDOSCOPE_K[0, 0] * t_right[0]  # -fx * B
     r_side, t_side = _side_extrinsics()
     p_side = np.hstack([SIDE_K, np.zeros((3, 1))])
-    files = {
-        "left": _camera_yaml("left", ENDOSCOPE_K, ENDOSCOPE_D, p_left, np.eye(3), np.zeros(3)),
-        "right": _camera_yaml("right", ENDOSCOPE_K, ENDOSCOPE_D, p_right, np.eye(3), t_right),
-        "side": _camera_yaml("side", SIDE_K, SIDE_D, p_side, r_side, t_side),
+    cameras = {
+        "left": _camera("left", ENDOSCOPE_K, ENDOSCOPE_D, p_left, np.eye(3), np.zeros(3)),
+        "right": _camera("right", ENDOSCOPE_K, ENDOSCOPE_D, p_right, np.eye(3), t_right),
+        "side": _camera("side", SIDE_K, SIDE_D, p_side, r_side, t_side),
     }
-    for camera, text in files.items():
-        (config_dir / "calibration" / f"{camera}.yaml").write_text(text)
-    essential = _skew(t_right) @ np.eye(3)
-    k_inv = np.linalg.inv(ENDOSCOPE_K)
-    fundamental = k_inv.T @ essential @ k_inv
-    stereo = {"cameraMatrixL": ENDOSCOPE_K.tolist(), "distCoeffsL": [list(ENDOSCOPE_D)],
-              "cameraMatrixR": ENDOSCOPE_K.tolist(), "distCoeffsR": [list(ENDOSCOPE_D)],
-              "R": np.eye(3).tolist(), "T": t_right.reshape(3, 1).tolist(),
-              "E": essential.tolist(), "F": fundamental.tolist(), "baseline_m": BASELINE_M}
-    (config_dir / "calibration" / "stereo_calib_params.json").write_text(
-        json.dumps(stereo, indent=2) + "\n")
+    for camera, calib in cameras.items():
+        (config_dir / "calibration" / f"{camera}.yaml").write_text(clip_calibration.dump_camera_yaml(calib))
+    stereo = clip_calibration.stereo_params_dict(cameras["left"], cameras["right"])
+    (config_dir / "calibration" / "stereo_calib_params.json").write_text(json.dumps(stereo, indent=2) + "\n")
     for arm in SHAFT_DIRECTIONS:
-        transform = default_hand_eye(arm)
-        open_cv = {"base-frame": {"reference-frame": "left_camera", "transform": transform.tolist()}}
-        dvrk_matrix = (DVRK_FLIP @ transform).tolist()
-        # Both published shapes of the dVRK variant: the registration fragment and {name, measured_cp}.
-        dvrk = {"name": arm, "measured_cp": dvrk_matrix,
-                "base-frame": {"reference-frame": "left_camera", "transform": dvrk_matrix}}
-        hand_eye_path(arm, config_dir).write_text(json.dumps(open_cv, indent=2) + "\n")
-        hand_eye_path(arm, config_dir, "dVRK").write_text(json.dumps(dvrk, indent=2) + "\n")
+        files = clip_calibration.hand_eye_files_dict(arm, default_hand_eye(arm), camera_frame="left_camera")
+        dvrk = files[f"{arm}-registration-dVRK.json"]
+        # Both published shapes of the dVRK variant: {name, measured_cp} and the registration fragment.
+        dvrk["base-frame"] = {"reference-frame": "left_camera", "transform": dvrk["measured_cp"]}
+        for name, document in files.items():
+            (config_dir / "hand_eye" / name).write_text(json.dumps(document, indent=2) + "\n")
 
 
 if __name__ == "__main__":

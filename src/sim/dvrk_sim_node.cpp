@@ -108,7 +108,8 @@ bool DvrkSimNode::configure() {
       if (topic.psm_only && !spec.is_psm) continue;
       const std::string name = prefix + topic.name;
       ros::Publisher& pub = simulated.publishers[static_cast<size_t>(topic.topic)];
-      constexpr uint32_t kQueue = 100;  // a 0.1 s backlog at 1 kHz
+      // 1 s at 1 kHz: a subscriber stalled by a loaded machine (seen: 116 ms) loses nothing.
+      constexpr uint32_t kQueue = 1000;
       switch (topic.type) {
         case ArmTopicType::kJointState: pub = nh_.advertise<sensor_msgs::JointState>(name, kQueue); break;
         case ArmTopicType::kTwist: pub = nh_.advertise<geometry_msgs::TwistStamped>(name, kQueue); break;

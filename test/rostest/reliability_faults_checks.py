@@ -26,7 +26,6 @@ import numpy as np
 import rosgraph
 import rospy
 import rostest
-from catkin.find_in_workspaces import find_in_workspaces
 from geometry_msgs.msg import PoseStamped, TwistStamped
 from sensor_msgs.msg import Image, JointState
 
@@ -34,8 +33,8 @@ from surgsync import rawlog
 from surgsync.clip import RawClip, errors, validate_clip
 from surgsync.clip.schema import KINEMATIC_TOPICS
 from surgsync.sim.publish_log import read_publish_log
+from reliability_common import REPO, executable
 
-REPO = pathlib.Path(__file__).resolve().parents[2]
 ARGS = None
 RECORD_S = 10.0
 SIDE_STOP_AT_S, SIDE_STOP_S = 2.5, 1.5
@@ -133,13 +132,6 @@ class FaultyEcm:
                 self.publish(next_ns + JUMP_NS)
                 self.jumped_ns.append(next_ns + JUMP_NS)
             next_ns += ECM_PERIOD_NS
-
-
-def executable(name):
-    found = find_in_workspaces(project="surgsync", path=name, search_dirs=["libexec"])
-    if not found:
-        raise AssertionError(f"{name} is not built in this workspace")
-    return found[0]
 
 
 def node_pid(name):

@@ -335,9 +335,12 @@ def _clip_meta(recording: RawRecording) -> dict:
         raw = {}
     tools = {arm: tool for arm, tool in (raw.get("tool") or {}).items() if tool}
     extra = {key: value for key, value in raw.items()
-             if key not in ("user_id", "operator_skill_level", "case_type", "tool", "failure", "recovery")}
+             if key not in ("user_id", "operator_skill_level", "case_type", "tool", "failure", "recovery",
+                            "recorder")}
+    # The clip names both programs that made it: the logger that wrote the raw log, and this matcher.
+    recorder = " + ".join(filter(None, [raw.get("recorder"), "surgsync detached_match"]))
     return schema.meta_data_record(user_id=raw.get("user_id"), skill_level=raw.get("operator_skill_level"),
-                                   case_type=raw.get("case_type"), tools=tools, recorder="surgsync detached_match",
+                                   case_type=raw.get("case_type"), tools=tools, recorder=recorder,
                                    raw_log=str(recording.path), **extra)
 
 

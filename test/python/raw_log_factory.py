@@ -136,7 +136,8 @@ def make_raw_log(root, duration_s=1.0, left_hz=30.0, kin_hz=1000.0, side=True, c
     (raw / "meta" / "streams.json").write_text(json.dumps({"format_version": 1, "streams": streams}))
     (raw / "meta" / "meta_data.json").write_text(json.dumps({
         "user_id": "7", "operator_skill_level": "Novice", "case_type": "Digital Simulation",
-        "tool": {"PSM1": None, "PSM2": None}, "failure": [], "recovery": [], "task": None}))
+        "tool": {"PSM1": None, "PSM2": None}, "failure": [], "recovery": [], "task": None,
+        "recorder": "surgsync raw_logger"}))
     if clean:
         (raw / "meta" / "end_times.json").write_text("{}")
     for name in ("left", "right"):

@@ -206,3 +206,17 @@ def test_errors_filter_keeps_only_errors(tmp_path):
     (clip / "kinematic/ECM/0.json").write_text(json.dumps(kinematic_record("ECM", {"measured_js": {"position": [1, 2]}})))
     issues = validate_clip(clip)
     assert {i.code for i in issues} == {"W_JOINT_COUNT"} and errors(issues) == []
+
+
+def test_command_line_reports_findings_and_exit_status(tmp_path):
+    import subprocess
+    import sys as _sys
+    clip = write_clip(tmp_path)
+    env_path = str(__import__("pathlib").Path(__file__).resolve().parents[2] / "src")
+    run = lambda: subprocess.run([_sys.executable, "-m", "surgsync.clip", str(clip)], capture_output=True,  # noqa: E731
+                                 text=True, env={"PYTHONPATH": env_path, "PATH": "/usr/bin:/bin"})
+    ok = run()
+    assert ok.returncode == 0 and ok.stdout.strip().endswith("valid") and ok.stderr == ""
+    (clip / "annotation/phase/0.json").write_text('{"phase": "None"}')
+    bad = run()
+    assert bad.returncode == 1 and "E_LABEL" in bad.stdout and "1 errors" in bad.stdout

@@ -38,6 +38,7 @@ def test_clip_is_valid_offline_variant(tmp_path):
     assert len(RawClip(result.clip_dir)) == result.frames
     meta = _json(result.clip_dir / "meta_data.json")
     assert meta["user_id"] == "7" and meta["case_type"] == "Digital Simulation"
+    assert meta["recorder"] == "surgsync raw_logger + surgsync detached_match"
 
 
 def test_each_frame_holds_the_image_its_stamp_names(tmp_path):

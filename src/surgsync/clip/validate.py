@@ -1,7 +1,8 @@
 """Check a clip against every **must** rule of the raw clip format.
 
 ``validate_clip`` returns findings with stable codes instead of printing, so tests and tools decide
-what to do with them; run ``python3 -m surgsync.clip.validate <clip>`` for a report (exit 1 on errors).
+what to do with them. ``rosrun surgsync validate_clip.py <clip>`` (or ``python3 -m surgsync.clip
+<clip>``) prints a report and exits 1 on errors.
 """
 from __future__ import annotations
 

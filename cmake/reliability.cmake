@@ -6,7 +6,7 @@ if(CATKIN_ENABLE_TESTING)
   if(TARGET online_recorder AND TARGET raw_logger)
     add_rostest(test/rostest/reliability_bad_config.test DEPENDENCIES online_recorder raw_logger)
     if(TARGET dvrk_sim AND TARGET camera_sim)
-      foreach(reliability_test faults stop)
+      foreach(reliability_test faults stop resources)
         add_rostest(test/rostest/reliability_${reliability_test}.test
           DEPENDENCIES online_recorder raw_logger dvrk_sim camera_sim)
       endforeach()

@@ -1,9 +1,9 @@
 <!-- One camera: a GStreamer pipeline published as /<ns>/image_raw and /<ns>/camera_info by gscam
-     or by surgsync's gscam-compatible node (same parameters). Parameters: config/camera_node.yaml. -->
+     or by surgsync's gscam-compatible node (same parameters). Parameters: config/gst_camera.yaml. -->
 <launch>
   <arg name="ns" doc="namespace of the topics, e.g. endoscope/left or side"/>
   <arg name="gscam_config" doc="GStreamer pipeline without a sink"/>
-  <arg name="driver" default="surgsync" doc="surgsync (nodes/camera_node.py) or gscam"/>
+  <arg name="driver" default="surgsync" doc="surgsync (nodes/gst_camera.py) or gscam"/>
   <arg name="camera_name" default="camera" doc="replaces ${NAME} in camera_info_url"/>
   <arg name="camera_info_url" default="" doc="file:// or package:// URL of the camera_info YAML"/>
   <arg name="frame_id" default="/camera_frame"/>
@@ -14,11 +14,11 @@
   <arg name="required" default="true" doc="end the launch when the camera fails"/>
 
   <arg name="_pkg" value="$(eval {'surgsync': 'surgsync', 'gscam': 'gscam'}[driver])"/>
-  <arg name="_type" value="$(eval {'surgsync': 'camera_node.py', 'gscam': 'gscam'}[driver])"/>
+  <arg name="_type" value="$(eval {'surgsync': 'gst_camera.py', 'gscam': 'gscam'}[driver])"/>
 
   <group ns="$(arg ns)">
     <!-- Parameters go to ~ of the node named "camera", whichever driver it is. -->
-    <rosparam command="load" ns="camera" file="$(find surgsync)/config/camera_node.yaml"/>
+    <rosparam command="load" ns="camera" file="$(find surgsync)/config/gst_camera.yaml"/>
     <param name="camera/gscam_config" value="$(arg gscam_config)"/>
     <param name="camera/camera_name" value="$(arg camera_name)"/>
     <param name="camera/camera_info_url" value="$(arg camera_info_url)"/>

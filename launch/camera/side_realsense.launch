@@ -1,7 +1,7 @@
 <!-- Side view from an Intel RealSense colour stream through realsense2_camera (not packaged in
      Debian: build it from source in the same workspace). Its /<ns>/color/image_raw and
      /<ns>/color/camera_info are remapped to the surgsync names /<ns>/image_raw, /<ns>/camera_info.
-     The driver stamps each frame itself (its own clock sync), not on arrival like camera_node.py.
+     The driver stamps each frame itself (its own clock sync), not on arrival like gst_camera.py.
      Not exercised by the tests here (no RealSense driver on the test machines). -->
 <launch>
   <arg name="ns" default="side"/>

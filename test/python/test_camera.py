@@ -10,7 +10,7 @@ from surgsync.camera.capture import CaptureError, EndOfStream, GstCapture
 from surgsync.camera.params import CameraConfig, CameraConfigError
 
 REPO = pathlib.Path(__file__).resolve().parents[2]
-DEFAULTS = node_params.load_defaults(REPO / "config/camera_node.yaml")
+DEFAULTS = node_params.load_defaults(REPO / "config/gst_camera.yaml")
 TEST_YAML = REPO / "test/data/camera_info_320x240.yaml"
 
 

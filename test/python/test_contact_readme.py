@@ -24,7 +24,7 @@ def table_rows(section):
     return rows
 
 
-@pytest.mark.parametrize("config", ["contact_bridge.yaml", "camera_node.yaml"])
+@pytest.mark.parametrize("config", ["contact_bridge.yaml", "gst_camera.yaml"])
 def test_every_parameter_with_its_default(config):
     rows = table_rows(SECTION)
     for name, default in params.load_defaults(REPO / "config" / config).items():

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""rostest checks of camera_node.py on videotestsrc pipelines (camera_stereo.test)."""
+"""rostest checks of gst_camera.py on videotestsrc pipelines (camera_stereo.test)."""
 import unittest
 
 import rospy

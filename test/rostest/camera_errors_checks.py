@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""rostest checks of camera_node.py's exit codes and messages (camera_errors.test). Each case
+"""rostest checks of gst_camera.py's exit codes and messages (camera_errors.test). Each case
 starts the node as a subprocess on the test's master."""
 import os
 import unittest
@@ -21,7 +21,7 @@ def env_without_gscam_config(**extra):
 
 class CameraErrors(unittest.TestCase):
     def assert_fails(self, name, expected, *args, env=None):
-        code, output = finish(start_node("camera_node.py", name, *args, env=env or env_without_gscam_config()))
+        code, output = finish(start_node("gst_camera.py", name, *args, env=env or env_without_gscam_config()))
         self.assertEqual(code, 1, output)
         self.assertIn(expected, output)
         self.assertNotIn("Traceback", output)
@@ -50,7 +50,7 @@ class CameraErrors(unittest.TestCase):
     def test_env_pipeline_and_end_of_stream_exit_zero(self):
         images = Recorder("/env_camera/camera/image_raw", Image)
         # 60 frames paced at 30 Hz (sync_sink): 2 s, time for the subscription to connect.
-        code, output = finish(start_node("camera_node.py", "camera", "__ns:=/env_camera", "_sync_sink:=true",
+        code, output = finish(start_node("gst_camera.py", "camera", "__ns:=/env_camera", "_sync_sink:=true",
                                          env=env_without_gscam_config(GSCAM_CONFIG=TEST_SOURCE.format(n=60))))
         self.assertEqual(code, 0, output)
         self.assertIn("pipeline (env) playing", output)
@@ -60,7 +60,7 @@ class CameraErrors(unittest.TestCase):
 
     def test_reopen_on_eof_keeps_publishing(self):
         images = Recorder("/reopen_camera/camera/image_raw", Image)
-        proc = start_node("camera_node.py", "camera", "__ns:=/reopen_camera", f"_gscam_config:={TEST_SOURCE.format(n=3)}",
+        proc = start_node("gst_camera.py", "camera", "__ns:=/reopen_camera", f"_gscam_config:={TEST_SOURCE.format(n=3)}",
                           "_reopen_on_eof:=true", env=env_without_gscam_config())
         try:
             images.wait_for(lambda m: len(m) >= 7, "images from three or more pipeline runs", timeout_s=30)

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Checks of a clip recorded from camera_node.py + dvrk_sim + contact_bridge (camera_record_online.test).
+"""Checks of a clip recorded from gst_camera.py + dvrk_sim + contact_bridge (camera_record_online.test).
 
 - the clip follows the raw clip format (surgsync.clip.validate);
 - its images are the pipeline's (320x240, 3 channels) and its calibration the camera_info URLs';

@@ -1,4 +1,4 @@
-"""Camera capture for surgsync's gscam-compatible node (nodes/camera_node.py), without ROS.
+"""Camera capture for surgsync's gscam-compatible node (nodes/gst_camera.py), without ROS.
 
 ``params``: gscam's parameters validated and turned into a GStreamer pipeline description;
 ``frames``: GStreamer buffers to image rows and stamps; ``camera_info``: camera_info URLs to

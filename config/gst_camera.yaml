@@ -1,4 +1,4 @@
-# camera_node.py parameters: gscam's names, meanings and defaults, plus three of surgsync's own
+# gst_camera.py parameters: gscam's names, meanings and defaults, plus three of surgsync's own
 # (last block). launch/camera/camera.launch loads this file; the node takes its defaults from it.
 
 # GStreamer pipeline without a sink (the node appends an appsink). Empty: use env GSCAM_CONFIG.

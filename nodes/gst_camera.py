@@ -2,7 +2,7 @@
 """gscam-compatible camera node: a GStreamer pipeline -> camera/image_raw + camera/camera_info.
 
 Same parameters and topics as gscam (which is not packaged in Debian), so launch/camera/*.launch
-work with either. Logic: surgsync.camera. Parameters and defaults: config/camera_node.yaml.
+work with either. Logic: surgsync.camera. Parameters and defaults: config/gst_camera.yaml.
 """
 import os
 import sys
@@ -16,7 +16,7 @@ from surgsync.camera import camera_info, frames
 from surgsync.camera.capture import CaptureError, EndOfStream, GstCapture
 from surgsync.camera.params import CameraConfig, CameraConfigError
 
-NODE_NAME = "camera_node"
+NODE_NAME = "gst_camera"
 PULL_TIMEOUT_S = 0.1
 
 

@@ -1,12 +1,12 @@
 #!/usr/bin/env python3
-"""Benchmark: can nodes/camera_node.py carry 1080p30 per camera on this machine?
+"""Benchmark: can nodes/gst_camera.py carry 1080p30 per camera on this machine?
 
-Starts its own roscore on --port, one camera_node per camera on a live videotestsrc pipeline of the
+Starts its own roscore on --port, one gst_camera.py per camera on a live videotestsrc pipeline of the
 given size and rate, and a subscriber here; prints per camera the received rate, the arrival->
 delivery latency (receive time - header stamp) and the node's CPU use. A benchmark, not a test:
 the numbers depend on the machine and its load.
 
-  python3 bench/camera_node_bench.py [--cameras 2] [--seconds 10] [--width 1920 --height 1080 --fps 30]
+  python3 bench/gst_camera_bench.py [--cameras 2] [--seconds 10] [--width 1920 --height 1080 --fps 30]
 """
 import argparse
 import json
@@ -32,7 +32,7 @@ def wait_for_master(timeout_s=20):
     deadline = time.monotonic() + timeout_s
     while not rosgraph.is_master_online():
         if time.monotonic() > deadline:
-            raise SystemExit("camera_node_bench: roscore did not start")
+            raise SystemExit("gst_camera_bench: roscore did not start")
         time.sleep(0.2)
 
 
@@ -51,7 +51,7 @@ def listen(name, seconds):
     deadline = time.monotonic() + 30
     while not latencies:
         if time.monotonic() > deadline:
-            raise SystemExit(f"camera_node_bench: no image on /{name} within 30 s")
+            raise SystemExit(f"gst_camera_bench: no image on /{name} within 30 s")
         time.sleep(0.05)
     latencies.clear()
     start = time.monotonic()
@@ -87,7 +87,7 @@ def main():
         nodes = {}
         for name in names:
             nodes[name] = subprocess.Popen(
-                [sys.executable, str(REPO / "nodes/camera_node.py"), "__name:=camera", f"__ns:=/{name}",
+                [sys.executable, str(REPO / "nodes/gst_camera.py"), "__name:=camera", f"__ns:=/{name}",
                  f"_gscam_config:={pipeline}", f"_image_encoding:={args.encoding}", "_sync_sink:=false"],
                 stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
         procs.extend(nodes.values())
@@ -102,7 +102,7 @@ def main():
         results = {n: json.loads(listeners[n].communicate(timeout=args.seconds + 60)[0]) for n in names}
         wall_s = time.monotonic() - wall_start  # includes the listeners' start: CPU is an average
         cpu = {n: (cpu_seconds(p.pid) - cpu_start[n]) / wall_s for n, p in nodes.items()}
-        print(f"camera_node {args.width}x{args.height} {args.encoding} at {args.fps} Hz requested, "
+        print(f"gst_camera {args.width}x{args.height} {args.encoding} at {args.fps} Hz requested, "
               f"{args.cameras} camera(s), {args.seconds:.0f} s, {os.cpu_count()} CPU cores")
         print(f"{'camera':<8}{'rate Hz':>10}{'latency mean ms':>18}{'median ms':>12}{'max ms':>10}{'node CPU %':>12}")
         for n in names:

@@ -53,7 +53,9 @@ class Ros:
     def __init__(self, port: int, log_dir: pathlib.Path):
         self.port = port
         self.log_dir = log_dir
-        self.env = dict(os.environ, ROS_MASTER_URI=f"http://localhost:{port}", ROS_LOG_DIR=str(log_dir),
+        # ROS_IP on loopback: the master and the nodes listen on 127.0.0.1 only, not on every network.
+        self.env = {k: v for k, v in os.environ.items() if k != "ROS_HOSTNAME"}
+        self.env.update(ROS_MASTER_URI=f"http://localhost:{port}", ROS_IP="127.0.0.1", ROS_LOG_DIR=str(log_dir),
                         PYTHONUNBUFFERED="1")
 
     def start(self, name: str, command: Sequence[str]) -> subprocess.Popen:

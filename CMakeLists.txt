@@ -23,7 +23,7 @@ include_directories(include ${catkin_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS})
 
 # One file per component, so that each part's targets and tests sit beside each other.
 # SURGSYNC_COMPONENTS lets a developer build one part alone (e.g. -DSURGSYNC_COMPONENTS=sim).
-set(SURGSYNC_COMPONENTS "sim;recorder_common;online_recorder;raw_logger" CACHE STRING
+set(SURGSYNC_COMPONENTS "sim;recorder_common;online_recorder;raw_logger;nodelets" CACHE STRING
   "C++ components to build")
 foreach(component ${SURGSYNC_COMPONENTS})
   include(cmake/${component}.cmake)

@@ -25,6 +25,8 @@
   <depend>yaml-cpp</depend>
   <depend>topic_tools</depend>
   <depend>hdf5</depend>
+  <depend>nodelet</depend>
+  <depend>pluginlib</depend>
 
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-opencv</exec_depend>
@@ -43,4 +45,8 @@
   <test_depend>rostest</test_depend>
   <test_depend>gtest</test_depend>
   <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <nodelet plugin="${prefix}/nodelet_plugins.xml"/>
+  </export>
 </package>

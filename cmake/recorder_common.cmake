@@ -9,6 +9,7 @@ add_library(surgsync_recorder_common
   src/recorder/conversions.cpp
   src/recorder/file_io.cpp
   src/recorder/meta_data.cpp
+  src/recorder/recording.cpp
   src/recorder/recorder_config.cpp
   src/recorder/samples.cpp
   src/recorder/stop_control.cpp

@@ -16,15 +16,28 @@
   <arg name="task" default=""/>
   <arg name="codec" default="" doc="mjpeg (fast, default) or ffv1 (lossless)"/>
   <arg name="sim" default="false" doc="true: also start the simulated dVRK, cameras and contact bridge"/>
+  <arg name="sim_config" default="$(find surgsync)/config/sim.yaml" doc="parameter file of the simulator (sim:=true)"/>
   <arg name="output" default="screen"/>
+  <arg name="nodelet" default="false" doc="true: the recorder runs as a nodelet in a manager (with sim:=true camera_sim too): images pass as shared pointers, no copy"/>
+  <arg name="manager" default="surgsync_manager" doc="nodelet manager (nodelet:=true)"/>
+  <arg name="start_manager" default="true" doc="false: load into a manager started elsewhere (e.g. beside gscam's nodelet)"/>
 
+  <!-- With nodelet:=true the recorder ends the manager when its recording ends, as the node's
+       exit ends this launch (required). -->
+  <node if="$(eval nodelet and start_manager)" pkg="nodelet" type="nodelet" name="$(arg manager)"
+        args="manager" output="$(arg output)" required="true"/>
   <include if="$(arg sim)" file="$(find surgsync)/launch/sim.launch">
+    <arg name="config" value="$(arg sim_config)"/>
     <arg name="arms" value="$(arg arms)"/>
     <arg name="enable_side" value="$(arg side_camera)"/>
+    <arg name="manager" value="$(eval manager if nodelet else '')"/>
   </include>
   <include if="$(arg sim)" file="$(find surgsync)/launch/contact_bridge.launch"/>
 
-  <node pkg="surgsync" type="raw_logger" name="raw_logger" output="$(arg output)" required="true">
+  <!-- One node element for both forms: the parameters below are the same. -->
+  <node pkg="$(eval 'nodelet' if nodelet else 'surgsync')" type="$(eval 'nodelet' if nodelet else 'raw_logger')"
+        args="$(eval ('load surgsync/RawLoggerNodelet ' + manager) if nodelet else '')"
+        name="raw_logger" output="$(arg output)" required="true">
     <rosparam command="load" file="$(find surgsync)/config/recorder.yaml"/>
     <rosparam command="load" file="$(find surgsync)/config/raw_logger.yaml"/>
     <param if="$(eval arms != '')" name="arms" type="str" value="$(arg arms)"/>

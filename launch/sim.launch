@@ -27,6 +27,7 @@
   <arg name="publish_log" default="" doc="dvrk_sim publish log file"/>
   <arg name="camera_publish_log" default="" doc="camera_sim publish log file"/>
   <arg name="output" default="screen"/>
+  <arg name="manager" default="" doc="nodelet manager to load camera_sim into (zero-copy images to recorder nodelets there); empty: a node of its own"/>
 
   <rosparam command="load" file="$(arg config)"/>
 
@@ -60,5 +61,9 @@
   <param if="$(eval side_jitter_ms != '')" name="camera_sim/side_jitter_ms" type="double" value="$(arg side_jitter_ms)"/>
 
   <node pkg="surgsync" type="dvrk_sim" name="dvrk_sim" output="$(arg output)" required="true"/>
-  <node pkg="surgsync" type="camera_sim" name="camera_sim" output="$(arg output)" required="true"/>
+  <!-- As a nodelet it keeps its name (camera_sim), so its parameters are the same. -->
+  <node if="$(eval manager == '')" pkg="surgsync" type="camera_sim" name="camera_sim"
+        output="$(arg output)" required="true"/>
+  <node unless="$(eval manager == '')" pkg="nodelet" type="nodelet" name="camera_sim"
+        args="load surgsync/CameraSimNodelet $(arg manager)" output="$(arg output)" required="true"/>
 </launch>

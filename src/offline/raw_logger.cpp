@@ -246,7 +246,10 @@ bool RawLogger::start() {
                                      [this](const ros::WallTimerEvent&) {
                                        for (auto& entry : kinematic_logs_) entry.second->flush();
                                      });
-  subscribers_ = std::make_unique<recorder::SubscriberSet>(nh_, streams_, callbacks);
+  // Subscriber queue as deep as the encoder queue: a stall of the callback threads (loaded
+  // machine) must not drop frames before they reach the recorder.
+  subscribers_ = std::make_unique<recorder::SubscriberSet>(nh_, streams_, callbacks,
+                                                           static_cast<uint32_t>(options_.queue_size));
   subscribers_->start(config_.no_data_warning_s);
   last_status_wall_ns_ = wallNowNs();
   ROS_INFO("raw logger: recording %zu streams into %s (codec %s)", streams_.size(), raw_dir_.c_str(),
@@ -444,6 +447,11 @@ nlohmann::json RawLogger::buildReport(const std::string& reason) const {
           {"cameras", cameras},
           {"topics", topics},
           {"silent_topics", subscribers_ ? subscribers_->silentTopics() : std::vector<std::string>{}}};
+}
+
+bool RawLogger::finish(const std::string& stop_reason) {
+  stop(stop_reason);
+  return true;
 }
 
 nlohmann::json RawLogger::stop(const std::string& reason) {

@@ -46,7 +46,7 @@ OnlineRecorder::OnlineRecorder(ros::NodeHandle nh, ros::NodeHandle private_nh)
     : nh_(nh), private_nh_(private_nh) {}
 
 OnlineRecorder::~OnlineRecorder() {
-  // Normal runs have joined everything in stopAndFinalize(); this covers early exits.
+  // Normal runs have joined everything in finish(); this covers early exits.
   sync_running_ = false;
   if (sync_thread_.joinable()) sync_thread_.join();
   if (queue_) queue_->close();
@@ -118,7 +118,6 @@ bool OnlineRecorder::start() {
     ROS_INFO("online_recorder: copied %d hand-eye file(s) from %s", copied,
              config_.common.hand_eye_dir.c_str());
   }
-  stop_ = std::make_unique<recorder::StopControl>(private_nh_);
   recorder::SubscriberCallbacks callbacks;
   callbacks.on_kinematic = [this](const StreamSpec& s, recorder::KinematicSample&& k) {
     onSample(s, recorder::Sample(std::move(k)));
@@ -143,7 +142,7 @@ bool OnlineRecorder::start() {
   sync_running_ = true;
   sync_thread_ = std::thread(&OnlineRecorder::syncLoop, this);
   subscribers_->start(config_.common.no_data_warning_s);
-  stop_->start(config_.common.duration_s);
+  last_status_ = started_wall_;
   ROS_INFO("online_recorder: recording into %s", clip_->clipDir().c_str());
   return true;
 }
@@ -295,21 +294,15 @@ void OnlineRecorder::printStatus(double elapsed_s) {
            worst_stream.empty() ? "" : " ", worst_stream.c_str());
 }
 
-int OnlineRecorder::run() {
-  if (!start()) return 1;
-  auto last_status = std::chrono::steady_clock::now();
-  while (!stop_->waitFor(std::min(0.1, config_.status_period_s))) {
-    const auto now = std::chrono::steady_clock::now();
-    const double elapsed_s = std::chrono::duration<double>(now - last_status).count();
-    if (elapsed_s >= config_.status_period_s) {
-      printStatus(elapsed_s);
-      last_status = now;
-    }
-  }
-  return stopAndFinalize(stop_->reason()) ? 0 : 1;
+void OnlineRecorder::logStatus() {
+  const auto now = std::chrono::steady_clock::now();
+  const double elapsed_s = std::chrono::duration<double>(now - last_status_).count();
+  if (elapsed_s < config_.status_period_s) return;
+  printStatus(elapsed_s);
+  last_status_ = now;
 }
 
-bool OnlineRecorder::stopAndFinalize(const std::string& reason) {
+bool OnlineRecorder::finish(const std::string& reason) {
   // 1. Cut-off: references after it are not recorded; those before it still get their chance to
   //    see the samples that were in flight.
   const int64_t cutoff_ns = nowNs();

@@ -22,10 +22,13 @@ termios g_saved_terminal;
 
 }  // namespace
 
-StopControl::StopControl(ros::NodeHandle private_nh) : private_nh_(private_nh) {
-  g_stop_signal = 0;
-  std::signal(SIGINT, onStopSignal);
-  std::signal(SIGTERM, onStopSignal);
+StopControl::StopControl(ros::NodeHandle private_nh, ProcessControls controls)
+    : private_nh_(private_nh), controls_(controls) {
+  if (controls_ == ProcessControls::kOwn) {
+    g_stop_signal = 0;
+    std::signal(SIGINT, onStopSignal);
+    std::signal(SIGTERM, onStopSignal);
+  }
   stop_service_ = private_nh_.advertiseService("stop", &StopControl::onStopService, this);
 }
 
@@ -33,8 +36,10 @@ StopControl::~StopControl() {
   key_reader_running_ = false;
   if (key_reader_.joinable()) key_reader_.join();
   if (terminal_modified_) tcsetattr(STDIN_FILENO, TCSANOW, &g_saved_terminal);
-  std::signal(SIGINT, SIG_DFL);
-  std::signal(SIGTERM, SIG_DFL);
+  if (controls_ == ProcessControls::kOwn) {
+    std::signal(SIGINT, SIG_DFL);
+    std::signal(SIGTERM, SIG_DFL);
+  }
 }
 
 void StopControl::start(double duration_s) {
@@ -45,7 +50,7 @@ void StopControl::start(double duration_s) {
                 std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                     std::chrono::duration<double>(duration_s));
   }
-  if (isatty(STDIN_FILENO)) {
+  if (controls_ == ProcessControls::kOwn && isatty(STDIN_FILENO)) {
     // Single key presses without Enter; Ctrl-C still raises SIGINT (ISIG stays on).
     if (tcgetattr(STDIN_FILENO, &g_saved_terminal) == 0) {
       termios raw = g_saved_terminal;
@@ -79,7 +84,7 @@ void StopControl::request(const std::string& reason) {
 
 bool StopControl::requested() {
   if (requested_) return true;
-  if (g_stop_signal != 0) request(g_stop_signal == SIGINT ? "SIGINT" : "SIGTERM");
+  if (controls_ == ProcessControls::kOwn && g_stop_signal != 0) request(g_stop_signal == SIGINT ? "SIGINT" : "SIGTERM");
   if (has_deadline_ && std::chrono::steady_clock::now() >= deadline_) {
     std::ostringstream reason;
     reason << "duration " << duration_s_ << " s";

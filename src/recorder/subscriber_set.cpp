@@ -23,9 +23,8 @@ struct SubscriberSet::Counters {
 namespace {
 
 // Subscriber queue lengths: 5 s of a 1 kHz dVRK stream, so that a process stalled by a loaded
-// machine loses nothing; images are large, so only a few are queued (handed over at once).
+// machine loses nothing (images: SubscriberSet's image_queue_size).
 constexpr uint32_t kKinematicQueue = 5000;
-constexpr uint32_t kImageQueue = 8;
 constexpr uint32_t kSmallQueue = 10;
 
 int64_t receiptNs(const ros::Time& receipt) { return rosTimeToNs(receipt); }
@@ -45,10 +44,11 @@ ros::Subscriber subscribeEvents(
 }  // namespace
 
 SubscriberSet::SubscriberSet(ros::NodeHandle nh, std::vector<StreamSpec> streams,
-                             SubscriberCallbacks callbacks)
+                             SubscriberCallbacks callbacks, uint32_t image_queue_size)
     : nh_(nh),
       streams_(std::move(streams)),
       callbacks_(std::move(callbacks)),
+      image_queue_size_(image_queue_size),
       counters_(new Counters[streams_.size()]) {}
 
 SubscriberSet::~SubscriberSet() { shutdown(); }
@@ -142,6 +142,7 @@ void SubscriberSet::subscribeStream(const StreamSpec& spec) {
       break;
     }
     case SampleKind::kImage: {
+      // The event holds the ImageConstPtr; fromImage shares its buffer (no pixel copy for bgr8).
       boost::function<void(const ros::MessageEvent<sensor_msgs::Image const>&)> cb =
           [this, &spec, &counter,
            reject](const ros::MessageEvent<sensor_msgs::Image const>& event) {
@@ -154,7 +155,7 @@ void SubscriberSet::subscribeStream(const StreamSpec& spec) {
             counter.messages.fetch_add(1);
             callbacks_.on_image(spec, std::move(frame));
           };
-      subscribers_.push_back(subscribeEvents(nh_, spec.topic, kImageQueue, cb));
+      subscribers_.push_back(subscribeEvents(nh_, spec.topic, image_queue_size_, cb));
       boost::function<void(const sensor_msgs::CameraInfoConstPtr&)> info_cb =
           [this, &spec, &counter](const sensor_msgs::CameraInfoConstPtr& msg) {
             counter.camera_infos.fetch_add(1);

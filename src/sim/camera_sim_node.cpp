@@ -2,6 +2,9 @@
 
 #include <algorithm>
 
+#include <boost/make_shared.hpp>
+#include <sensor_msgs/image_encodings.h>
+
 #include "surgsync/sim/camera_model.h"
 #include "surgsync/sim/param_helpers.h"
 #include "surgsync/sim/sim_clock.h"
@@ -32,16 +35,25 @@ sensor_msgs::CameraInfo cameraInfoFromModel(const CameraModel& model, const std:
   return info;
 }
 
+// A fresh bgr8 message of the camera's size (pixels zeroed, to be rendered over).
+sensor_msgs::ImagePtr newImageMessage(const std::string& frame_id, int width_px, int height_px) {
+  auto image = boost::make_shared<sensor_msgs::Image>();
+  image->header.frame_id = frame_id;
+  image->width = static_cast<uint32_t>(width_px);
+  image->height = static_cast<uint32_t>(height_px);
+  image->encoding = sensor_msgs::image_encodings::BGR8;
+  image->step = static_cast<uint32_t>(width_px * 3);
+  image->data.resize(static_cast<size_t>(image->step) * height_px);
+  return image;
+}
+
 }  // namespace
 
-CameraSimNode::CameraSimNode(ros::NodeHandle nh, ros::NodeHandle private_nh)
-    : nh_(nh), private_nh_(private_nh) {}
+CameraSimNode::CameraSimNode(ros::NodeHandle nh, ros::NodeHandle private_nh,
+                             ImageMessages messages)
+    : nh_(nh), private_nh_(private_nh), messages_(messages) {}
 
-CameraSimNode::~CameraSimNode() {
-  for (std::thread& thread : threads_) {
-    if (thread.joinable()) thread.join();
-  }
-}
+CameraSimNode::~CameraSimNode() { stop(); }
 
 bool CameraSimNode::configure() {
   seed_ = static_cast<uint64_t>(readParam<int>(private_nh_, "seed", static_cast<int>(kDefaultSeed)));
@@ -138,9 +150,15 @@ bool CameraSimNode::addStream(const std::string& stream_name, const std::string&
     view->renderer = std::make_unique<SceneRenderer>(model, std::move(tools), seed_, tissue_);
     const std::string base = view_names.size() > 1 ? ns + "/" + view_name : ns;
     view->info = cameraInfoFromModel(model, view_name + "_camera");
-    view->images = std::make_unique<WireImagePool>(view->info.header.frame_id, width_px, height_px);
+    view->width_px = width_px;
+    view->height_px = height_px;
     // A few frames of send queue: a subscriber that stalls briefly still gets every frame.
-    view->image_pub = nh_.advertise<WireImage>(base + "/image_raw", 5);
+    if (messages_ == ImageMessages::kWire) {
+      view->images = std::make_unique<WireImagePool>(view->info.header.frame_id, width_px, height_px);
+      view->image_pub = nh_.advertise<WireImage>(base + "/image_raw", 5);
+    } else {
+      view->image_pub = nh_.advertise<sensor_msgs::Image>(base + "/image_raw", 5);
+    }
     view->info_pub = nh_.advertise<sensor_msgs::CameraInfo>(base + "/camera_info", 5);
     view->log_id = static_cast<uint32_t>(log_topics->size());
     log_topics->push_back(base + "/image_raw");
@@ -157,22 +175,8 @@ void CameraSimNode::cameraLoop(const CameraStream& stream, CameraView& view, int
   const FrameSchedule& schedule = *stream.schedule;
   const int64_t frame_period_ns = secondsToNs(1.0 / stream.rate_hz);
   int64_t k = schedule.firstFrameAtOrAfter(nowNs() + frame_period_ns);
-  while (ros::ok()) {
-    const int64_t t_c_ns = schedule.captureTimeNs(k);
-    const int64_t render_start_ns = nowNs();
-    WireImage& image = view.images->acquire();
-    cv::Mat frame(image.height_px, image.width_px, CV_8UC3, image.pixels());
-    view.renderer->render(t_c_ns, frame);
-    view.render_ns += nowNs() - render_start_ns;
-    const int64_t stamp_ns = schedule.stampNs(k, jitter_stream);
-    sleepUntilNs(stamp_ns);  // returns at once when already late
-    view.info.header.stamp = rosTimeFromNs(stamp_ns);
-    image.setHeader(view.seq++, view.info.header.stamp);
-    const int64_t publish_start_ns = nowNs();
-    if (publish_log_) publish_log_->record(view.log_id, stamp_ns, t_c_ns, publish_start_ns);
-    view.image_pub.publish(image);
-    view.info_pub.publish(view.info);
-    view.publish_ns += nowNs() - publish_start_ns;
+  while (running_ && ros::ok()) {
+    renderAndPublish(stream, view, k, jitter_stream);
     ++view.published;
     ++k;
     // More than a frame late: skip to the frame now due, as a capture device drops frames.
@@ -185,6 +189,45 @@ void CameraSimNode::cameraLoop(const CameraStream& stream, CameraView& view, int
       }
     }
   }
+}
+
+void CameraSimNode::renderAndPublish(const CameraStream& stream, CameraView& view, int64_t k,
+                                     int jitter_stream) {
+  const FrameSchedule& schedule = *stream.schedule;
+  const int64_t t_c_ns = schedule.captureTimeNs(k);
+  const int64_t render_start_ns = nowNs();
+  sensor_msgs::ImagePtr shared;
+  WireImage* wire = nullptr;
+  uint8_t* pixels = nullptr;
+  if (messages_ == ImageMessages::kShared) {
+    shared = newImageMessage(view.info.header.frame_id, view.width_px, view.height_px);
+    pixels = shared->data.data();
+  } else {
+    wire = &view.images->acquire();
+    pixels = wire->pixels();
+  }
+  cv::Mat frame(view.height_px, view.width_px, CV_8UC3, pixels);
+  view.renderer->render(t_c_ns, frame);
+  // The renderer redraws a known buffer incrementally; a fresh message's buffer is freed by its
+  // last subscriber and a later one may get the same address, so it must not stay known.
+  if (shared) view.renderer->forget(frame);
+  view.render_ns += nowNs() - render_start_ns;
+  const int64_t stamp_ns = schedule.stampNs(k, jitter_stream);
+  sleepUntilNs(stamp_ns);  // returns at once when already late
+  view.info.header.stamp = rosTimeFromNs(stamp_ns);
+  const uint32_t seq = view.seq++;
+  const int64_t publish_start_ns = nowNs();
+  if (publish_log_) publish_log_->record(view.log_id, stamp_ns, t_c_ns, publish_start_ns);
+  if (shared) {
+    shared->header.seq = seq;
+    shared->header.stamp = view.info.header.stamp;
+    view.image_pub.publish(shared);  // not written again: subscribers may hold it
+  } else {
+    wire->setHeader(seq, view.info.header.stamp);
+    view.image_pub.publish(*wire);
+  }
+  view.info_pub.publish(view.info);
+  view.publish_ns += nowNs() - publish_start_ns;
 }
 
 void CameraSimNode::logRates(const ros::WallTimerEvent&) {
@@ -214,8 +257,9 @@ void CameraSimNode::logRates(const ros::WallTimerEvent&) {
   last_rate_log_ = now;
 }
 
-void CameraSimNode::run() {
+void CameraSimNode::start() {
   last_rate_log_ = ros::WallTime::now();
+  running_ = true;
   for (size_t s = 0; s < streams_.size(); ++s) {
     for (size_t v = 0; v < streams_[s]->views.size(); ++v) {
       // each camera draws its own jitter: left and right of one frame pair differ
@@ -223,10 +267,20 @@ void CameraSimNode::run() {
                             std::ref(*streams_[s]->views[v]), static_cast<int>(s * 8 + v));
     }
   }
-  ros::spin();
+}
+
+void CameraSimNode::stop() {
+  running_ = false;
   for (std::thread& thread : threads_) thread.join();
+  if (!threads_.empty() && publish_log_) publish_log_->flush();
   threads_.clear();
-  if (publish_log_) publish_log_->flush();
+  rate_timer_.stop();
+}
+
+void CameraSimNode::run() {
+  start();
+  ros::spin();
+  stop();
 }
 
 }  // namespace sim

@@ -45,3 +45,14 @@ def test_sim_adds_the_simulator_and_contact_bridge():
     assert _roslaunch("--nodes").split() == ["/raw_logger"]
     assert sorted(_roslaunch("--nodes", "sim:=true").split()) == ["/camera_sim", "/contact_bridge", "/dvrk_sim",
                                                                    "/raw_logger"]
+
+
+def test_nodelet_loads_the_logger_and_camera_sim_into_one_manager():
+    assert sorted(_roslaunch("--nodes", "sim:=true", "nodelet:=true").split()) == [
+        "/camera_sim", "/contact_bridge", "/dvrk_sim", "/raw_logger", "/surgsync_manager"]
+    assert _roslaunch("--args", "/raw_logger", "nodelet:=true").split()[1:4] == [
+        "load", "surgsync/RawLoggerNodelet", "surgsync_manager"]
+    assert _roslaunch("--args", "/camera_sim", "sim:=true", "nodelet:=true").split()[1:4] == [
+        "load", "surgsync/CameraSimNodelet", "surgsync_manager"]
+    # loaded into a manager started elsewhere: none of its own
+    assert _roslaunch("--nodes", "nodelet:=true", "start_manager:=false").split() == ["/raw_logger"]

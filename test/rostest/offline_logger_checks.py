@@ -82,6 +82,22 @@ def run_match(raw_dir, data_root, *extra):
                            str(data_root), "--no-progress", *extra], capture_output=True, text=True, timeout=240)
 
 
+def assert_frames_written_equal_published(test, raw, report, cam_published, min_frames):
+    """Every camera of the raw log at `raw`: each frame published in the recorded span was
+    received and written (timetable = publish log stamps), none dropped; at least min_frames."""
+    for name, stem in (("left", "left"), ("right", "right"), ("side", "side1")):
+        camera = report["cameras"][stem]
+        table = rawlog.read_timetable(raw / "meta" / f"{stem}_timetable.json")
+        test.assertTrue(table.finalized)
+        test.assertEqual(len(table), camera["frames_written"])
+        test.assertEqual(camera["frames_dropped"], 0, camera)
+        test.assertEqual(camera["frames_written"], camera["frames_received"])
+        published = cam_published.topic_records(CAMERA_TOPICS[name])["stamp_ns"]
+        in_span = published[(published >= table.stamps_ns[0]) & (published <= table.stamps_ns[-1])]
+        np.testing.assert_array_equal(np.sort(in_span), table.stamps_ns, err_msg=stem)
+        test.assertGreater(len(table), min_frames, f"{stem}: the logger recorded almost nothing")
+
+
 def quaternion_angle_rad(a, b):
     dot = abs(float(np.dot(a, b)) / (np.linalg.norm(a) * np.linalg.norm(b)))
     return 2.0 * math.acos(min(1.0, dot))
@@ -141,17 +157,7 @@ class OfflineLoggerTest(unittest.TestCase):
         self.assertTrue(rawlog.read_timetable(raw / "meta" / "left_timetable.json").finalized)
 
     def test_frames_written_equal_frames_published(self):
-        for name, stem in (("left", "left"), ("right", "right"), ("side", "side1")):
-            camera = self.report["cameras"][stem]
-            table = rawlog.read_timetable(self.raw / "meta" / f"{stem}_timetable.json")
-            self.assertTrue(table.finalized)
-            self.assertEqual(len(table), camera["frames_written"])
-            self.assertEqual(camera["frames_dropped"], 0, camera)
-            self.assertEqual(camera["frames_written"], camera["frames_received"])
-            published = self.cam_published.topic_records(CAMERA_TOPICS[name])["stamp_ns"]
-            in_span = published[(published >= table.stamps_ns[0]) & (published <= table.stamps_ns[-1])]
-            np.testing.assert_array_equal(np.sort(in_span), table.stamps_ns, err_msg=stem)
-            self.assertGreater(len(table), 50, f"{stem}: the logger recorded almost nothing")
+        assert_frames_written_equal_published(self, self.raw, self.report, self.cam_published, min_frames=50)
 
     def test_kinematic_samples_recorded_equal_published(self):
         recording = RawRecording.open(self.raw)

@@ -17,6 +17,7 @@
 #include "surgsync/offline/camera_recorder.h"
 #include "surgsync/offline/kinematic_stream_log.h"
 #include "surgsync/recorder/recorder_config.h"
+#include "surgsync/recorder/recording.h"
 #include "surgsync/recorder/subscriber_set.h"
 
 namespace surgsync {
@@ -30,17 +31,22 @@ struct RawLoggerOptions {
   double status_period_s = 5.0;  // a status line this often while recording (0: never)
 };
 
-class RawLogger {
+// Driven by recorder::runRecording() (node: nodes/raw_logger.cpp, nodelet:
+// src/nodelets/raw_logger_nodelet.cpp); needs a running spinner.
+class RawLogger : public recorder::Recording {
  public:
   RawLogger(ros::NodeHandle nh, ros::NodeHandle private_nh);
-  ~RawLogger();
+  ~RawLogger() override;
 
   // Reads and validates every parameter; false after one ROS_FATAL line naming the problem.
   bool configure();
   // Creates <data_root>/offline_raw/<n>/, writes the start files and subscribes.
-  bool start();
-  // Called periodically by the node's loop: one status line per status_period_s.
-  void logStatus();
+  bool start() override;
+  double durationS() const override { return config_.duration_s; }
+  // One status line per status_period_s.
+  void logStatus() override;
+  // stop(); every file is closed and the report written.
+  bool finish(const std::string& stop_reason) override;
   const RawLoggerOptions& options() const { return options_; }
   const recorder::RecorderConfig& config() const { return config_; }
   // Unsubscribes, drains the encoders, closes every file, writes the end files and the report.

@@ -6,8 +6,8 @@
 // recording_report.json at the clip root.
 //
 // Threads: ROS spinner threads (callbacks: convert + add to the policy), one sync thread
-// (decides references every 2 ms), `writer_threads` writers, and the caller of run() (status and
-// stop sequence).
+// (decides references every 2 ms), `writer_threads` writers, and the thread of
+// recorder::runRecording() (status and stop sequence; the node's main thread or the nodelet's).
 #pragma once
 
 #include <atomic>
@@ -26,36 +26,40 @@
 #include "surgsync/online/packet.h"
 #include "surgsync/online/packet_queue.h"
 #include "surgsync/online/recording_report.h"
-#include "surgsync/recorder/stop_control.h"
+#include "surgsync/recorder/recording.h"
 #include "surgsync/recorder/subscriber_set.h"
 
 namespace surgsync {
 namespace online {
 
-class OnlineRecorder {
+// Driven by recorder::runRecording() (node: nodes/online_recorder.cpp, nodelet:
+// src/nodelets/online_recorder_nodelet.cpp); needs a running spinner.
+class OnlineRecorder : public recorder::Recording {
  public:
   OnlineRecorder(ros::NodeHandle nh, ros::NodeHandle private_nh);
-  ~OnlineRecorder();
+  ~OnlineRecorder() override;
 
   // Reads and validates every parameter; a bad one is one ROS_FATAL line and false. Creates
   // nothing.
   bool configure();
-  // Creates the clip, subscribes, records until a stop is requested, finalizes. Needs a running
-  // spinner (ros::AsyncSpinner). Returns the process exit code (1: the clip was not finalized).
-  int run();
+  // Creates the clip and subscribes.
+  bool start() override;
+  double durationS() const override { return config_.common.duration_s; }
+  // One status line per ~status_period.
+  void logStatus() override;
+  // Finishes matching up to the cut-off, drains the queue, finalizes the clip and the report.
+  // False when the clip could not be finalized (it keeps its in-progress marker).
+  bool finish(const std::string& stop_reason) override;
 
  private:
   using Policy = NearestSyncPolicy<recorder::Sample>;
 
-  bool start();
   void onSample(const recorder::StreamSpec& spec, recorder::Sample&& sample);
   void onCameraInfo(const recorder::StreamSpec& spec, const recorder::CameraCalibration& info);
   void syncLoop();
   void emit(std::vector<Policy::Match>&& matches);
   void writerLoop();
   void printStatus(double elapsed_s);
-  // Returns false when the clip could not be finalized (it keeps its in-progress marker).
-  bool stopAndFinalize(const std::string& reason);
   bool writeCalibration(std::string* error);
   nlohmann::json buildReport(const std::string& stop_reason, int64_t cutoff_ns,
                              const std::vector<FrameStamps>& frames) const;
@@ -64,7 +68,6 @@ class OnlineRecorder {
   ros::NodeHandle private_nh_;
   OnlineRecorderConfig config_;
   std::vector<recorder::StreamSpec> streams_;
-  std::unique_ptr<recorder::StopControl> stop_;
   std::unique_ptr<recorder::SubscriberSet> subscribers_;
   std::unique_ptr<ClipWriter> clip_;
   std::unique_ptr<PacketQueue<Packet>> queue_;
@@ -96,6 +99,7 @@ class OnlineRecorder {
 
   int64_t started_ns_ = 0;
   std::chrono::steady_clock::time_point started_wall_;
+  std::chrono::steady_clock::time_point last_status_;
 };
 
 }  // namespace online

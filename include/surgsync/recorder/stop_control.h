@@ -1,7 +1,9 @@
 // One place that decides when a recording stops: `q` on the terminal (only when stdin is a tty),
 // SIGINT / SIGTERM, the `~stop` service (std_srvs/Trigger), the `~duration` limit, or ROS shutdown.
 // Call ros::init with ros::init_options::NoSigintHandler so that Ctrl-C reaches this class
-// instead of shutting roscpp down before the recording is finalized.
+// instead of shutting roscpp down before the recording is finalized. In a nodelet the process
+// (its signals and terminal) belongs to the nodelet manager: ProcessControls::kNone leaves them
+// alone, and the manager's shutdown is seen as "ROS shutdown".
 #pragma once
 
 #include <atomic>
@@ -16,13 +18,17 @@
 namespace surgsync {
 namespace recorder {
 
+// Whether the recorder owns its process: SIGINT/SIGTERM handlers and the `q` key reader.
+enum class ProcessControls { kOwn, kNone };
+
 class StopControl {
  public:
-  // Installs the SIGINT/SIGTERM handlers and advertises `~stop` on `private_nh`.
-  explicit StopControl(ros::NodeHandle private_nh);
+  // Advertises `~stop` on `private_nh`; with kOwn also installs the SIGINT/SIGTERM handlers.
+  explicit StopControl(ros::NodeHandle private_nh, ProcessControls controls = ProcessControls::kOwn);
   ~StopControl();  // restores the terminal and the signal handlers
 
-  // Starts the duration clock (0: no limit) and, when stdin is a terminal, the `q` key reader.
+  // Starts the duration clock (0: no limit) and, with kOwn and stdin a terminal, the `q` key
+  // reader.
   void start(double duration_s);
   void request(const std::string& reason);
   bool requested();
@@ -36,6 +42,7 @@ class StopControl {
   void readKeys();
 
   ros::NodeHandle private_nh_;
+  ProcessControls controls_;
   ros::ServiceServer stop_service_;
   std::mutex mutex_;
   std::string reason_;

@@ -1,6 +1,7 @@
 // Subscribes (at start, never lazily) to every stream of a recording and delivers plain samples.
 // Callbacks run on the ROS spinner threads, possibly several at once: they must be thread-safe and
-// must not block (hand the sample over and return).
+// must not block (hand the sample over and return). A bgr8 image is not copied: the ImageFrame
+// holds the message's pointer (in a nodelet manager, the publisher's own buffer).
 #pragma once
 
 #include <atomic>
@@ -28,7 +29,12 @@ struct SubscriberCallbacks {
 
 class SubscriberSet {
  public:
-  SubscriberSet(ros::NodeHandle nh, std::vector<StreamSpec> streams, SubscriberCallbacks callbacks);
+  // Images waiting per camera in the subscriber queue by default (the oldest is dropped by roscpp
+  // when it is full): enough for a brief stall, few because a 1080p frame is 6 MB.
+  static constexpr uint32_t kDefaultImageQueue = 8;
+
+  SubscriberSet(ros::NodeHandle nh, std::vector<StreamSpec> streams, SubscriberCallbacks callbacks,
+                uint32_t image_queue_size = kDefaultImageQueue);
   ~SubscriberSet();
 
   // Subscribes to every stream (and each camera's camera_info) and arms a one-shot check that
@@ -54,6 +60,7 @@ class SubscriberSet {
   ros::NodeHandle nh_;
   std::vector<StreamSpec> streams_;
   SubscriberCallbacks callbacks_;
+  uint32_t image_queue_size_;
   std::unique_ptr<Counters[]> counters_;
   std::vector<ros::Subscriber> subscribers_;
   ros::WallTimer silence_timer_;

@@ -3,7 +3,8 @@
 // the side camera. Each camera renders and publishes on its own thread. Frame k is rendered for its capture time t_c and published at
 // header.stamp = t_c + latency + jitter, not before that wall time (a capture card delivers late).
 // A stream that falls more than a frame behind drops frames rather than publishing old ones.
-// Parameters: config/sim.yaml.
+// Parameters: config/sim.yaml. Node: nodes/camera_sim.cpp; nodelet (zero copy to recorders in the
+// same manager): src/nodelets/camera_sim_nodelet.cpp.
 #pragma once
 #include <atomic>
 #include <memory>
@@ -23,19 +24,35 @@
 namespace surgsync {
 namespace sim {
 
+// How frames are handed to roscpp.
+enum class ImageMessages {
+  // Rendered into a reused serialized buffer (WireImage): no copy on the way to a TCP socket.
+  kWire,
+  // A fresh sensor_msgs::ImagePtr per frame, never touched after publish(): subscribers in the
+  // same process (nodelets) receive this pointer itself; remote ones get it serialized once.
+  kShared,
+};
+
 class CameraSimNode {
  public:
-  CameraSimNode(ros::NodeHandle nh, ros::NodeHandle private_nh);
-  ~CameraSimNode();
+  CameraSimNode(ros::NodeHandle nh, ros::NodeHandle private_nh,
+                ImageMessages messages = ImageMessages::kWire);
+  ~CameraSimNode();  // stop()
   bool configure();
-  // Starts the stream threads and spins until shutdown.
+  // Starts one publishing thread per camera and returns.
+  void start();
+  // Ends and joins the camera threads (also on ROS shutdown); idempotent.
+  void stop();
+  // start(), spin until shutdown, stop(): the node's main.
   void run();
 
  private:
   struct CameraView {
     std::string name;  // left, right, side
     std::unique_ptr<SceneRenderer> renderer;
-    std::unique_ptr<WireImagePool> images;  // rendered into in place, published without a copy
+    std::unique_ptr<WireImagePool> images;  // kWire: rendered into in place, published without a copy
+    int width_px = 0;
+    int height_px = 0;
     uint32_t seq = 0;
     sensor_msgs::CameraInfo info;
     ros::Publisher image_pub;
@@ -57,10 +74,14 @@ class CameraSimNode {
                  const std::vector<std::string>& view_names, const std::string& size_prefix,
                  std::vector<std::string>* log_topics);
   void cameraLoop(const CameraStream& stream, CameraView& view, int jitter_stream);
+  // Renders frame k into a fresh message (kShared) or a free wire buffer (kWire) and publishes it.
+  void renderAndPublish(const CameraStream& stream, CameraView& view, int64_t k, int jitter_stream);
   void logRates(const ros::WallTimerEvent& event);
 
   ros::NodeHandle nh_;
   ros::NodeHandle private_nh_;
+  ImageMessages messages_;
+  std::atomic<bool> running_{false};
   uint64_t seed_ = 0;
   std::string hand_eye_dir_;
   std::vector<Arm> drawn_arms_;

@@ -1,0 +1,47 @@
+#include "surgsync/recorder/recording.h"
+
+namespace surgsync {
+namespace recorder {
+
+namespace {
+constexpr double kStatusPollS = 0.1;
+}  // namespace
+
+int runRecording(Recording& recording, StopControl& stop) {
+  if (!recording.start()) return 1;
+  stop.start(recording.durationS());
+  while (!stop.waitFor(kStatusPollS)) recording.logStatus();
+  return recording.finish(stop.reason()) ? 0 : 1;
+}
+
+int runRecordingNode(Recording& recording, ros::NodeHandle private_nh) {
+  StopControl stop(private_nh, ProcessControls::kOwn);
+  ros::AsyncSpinner spinner(2);
+  spinner.start();
+  const int code = runRecording(recording, stop);
+  spinner.stop();
+  return code;
+}
+
+RecordingThread::RecordingThread(Recording& recording, ros::NodeHandle private_nh)
+    : stop_(private_nh, ProcessControls::kNone) {
+  thread_ = std::thread([this, &recording, name = private_nh.getNamespace()] {
+    if (runRecording(recording, stop_) != 0) {
+      ROS_ERROR("%s: the recording ended without a finalized output (see above)", name.c_str());
+    }
+    if (!unloading_ && ros::ok()) {
+      ROS_INFO("%s: recording ended (%s); shutting the process down", name.c_str(),
+               stop_.reason().c_str());
+      ros::requestShutdown();
+    }
+  });
+}
+
+RecordingThread::~RecordingThread() {
+  unloading_ = true;
+  stop_.request("nodelet unloaded");  // no-op when ~stop, ~duration or ROS shutdown came first
+  thread_.join();
+}
+
+}  // namespace recorder
+}  // namespace surgsync

@@ -67,7 +67,7 @@ NOT_LOOPBACK = pytest.mark.xfail(strict=True, reason="starts a master without RO
 MASTER_STARTERS = [
     pytest.param("scripts/demo.sh", id="demo"),
     pytest.param("scripts/run_tests.sh", id="make_test", marks=NOT_LOOPBACK),  # rostest's masters
-    pytest.param("src/surgsync/bench/runner.py", id="make_bench", marks=NOT_LOOPBACK),
+    pytest.param("src/surgsync/bench/runner.py", id="make_bench"),
     pytest.param("bench/offline_logger_bench.sh", id="offline_logger_bench", marks=NOT_LOOPBACK),
     pytest.param("bench/camera_node_bench.py", id="camera_node_bench", marks=NOT_LOOPBACK),
 ]

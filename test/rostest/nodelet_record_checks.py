@@ -7,8 +7,8 @@ and record_offline.launch nodelet:=true start_manager:=false (raw logger nodelet
 manager, ~duration RAW_DURATION_S). The raw logger ends by its ~duration and shuts the manager
 down; the online recorder then stops on ROS shutdown and must still finalize its clip. Asserts:
 both launches end by themselves, the online clip validates, every frame camera_sim published in
-the raw log's span was written (the same check as offline_logger.test), and the clip
-detached_match.py makes of the raw log validates.
+the raw log's span was written, and the clip detached_match.py makes of the raw log validates and
+shows each frame's true capture time (the checks of offline_logger.test, shared).
 """
 import json
 import pathlib
@@ -24,8 +24,8 @@ import yaml
 from sensor_msgs.msg import Image
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
-from offline_logger_checks import (REPO, assert_frames_written_equal_published,  # noqa: E402
-                                   newest_raw_dir, run_match)
+from offline_logger_checks import (REPO, assert_frames_show_true_capture_time,  # noqa: E402
+                                   assert_frames_written_equal_published, newest_raw_dir, run_match)
 from online_recorder_checks import partial_files, wait_for_finished_clip  # noqa: E402
 
 from surgsync.clip import errors, validate_clip  # noqa: E402
@@ -90,6 +90,8 @@ class NodeletRecordTest(unittest.TestCase):
         cls.raw = newest_raw_dir(cls.work / "offline_root")
         cls.raw_report = json.loads((cls.raw / "meta" / "recording_report.json").read_text())
         cls.cam_published = read_publish_log(camera_log)
+        cls.match = run_match(cls.raw, cls.work / "matched")
+        cls.matched_clip = cls.work / "matched" / "offline_data" / "0"
 
     def logs(self):
         return self.online_log.read_text()[-4000:] + self.offline_log.read_text()[-4000:]
@@ -111,10 +113,13 @@ class NodeletRecordTest(unittest.TestCase):
                                               min_frames=int(RAW_DURATION_S * 30 * 0.5))
 
     def test_raw_log_matches_into_a_valid_clip(self):
-        match = run_match(self.raw, self.work / "matched")
-        self.assertEqual(match.returncode, 0, match.stdout + match.stderr)
-        issues = errors(validate_clip(self.work / "matched" / "offline_data" / "0"))
+        self.assertEqual(self.match.returncode, 0, self.match.stdout + self.match.stderr)
+        issues = errors(validate_clip(self.matched_clip))
         self.assertEqual(issues, [], "\n".join(map(str, issues)))
+
+    def test_shared_frames_show_their_true_capture_time(self):
+        # every shared-pointer frame is a fresh buffer, never rewritten after publish: each shows its own time
+        assert_frames_show_true_capture_time(self, self.matched_clip, self.cam_published, min_frames=30)
 
 
 if __name__ == "__main__":

@@ -98,6 +98,24 @@ def assert_frames_written_equal_published(test, raw, report, cam_published, min_
         test.assertGreater(len(table), min_frames, f"{stem}: the logger recorded almost nothing")
 
 
+def assert_frames_show_true_capture_time(test, clip, cam_published, min_frames):
+    """Every image of the matched clip at `clip` shows (time code) the true capture time of the
+    frame its time_syn stamp names in camera_sim's publish log."""
+    true_capture = {name: dict(zip(cam_published.topic_records(topic)["stamp_ns"].tolist(),
+                                   cam_published.topic_records(topic)["sample_ns"].tolist()))
+                    for name, topic in CAMERA_TOPICS.items()}
+    frames = sorted(int(p.stem) for p in (clip / "time_syn").glob("*.json"))
+    test.assertGreater(len(frames), min_frames)
+    for index in frames:
+        time_syn = json.loads((clip / "time_syn" / f"{index}.json").read_text())
+        for name, key in TIME_SYN_KEYS.items():
+            if key not in time_syn:
+                continue
+            image = cv2.imread(str(clip / CLIP_FOLDERS[name] / f"{index}.png"))
+            test.assertEqual(decode_capture_time_ns(image), true_capture[name][stamp_ns(time_syn[key])],
+                             f"frame {index} {name}")
+
+
 def quaternion_angle_rad(a, b):
     dot = abs(float(np.dot(a, b)) / (np.linalg.norm(a) * np.linalg.norm(b)))
     return 2.0 * math.acos(min(1.0, dot))
@@ -177,19 +195,7 @@ class OfflineLoggerTest(unittest.TestCase):
         self.assertEqual(errors(validate_clip(self.clip)), [])
 
     def test_every_frame_shows_its_true_capture_time(self):
-        true_capture = {name: dict(zip(self.cam_published.topic_records(topic)["stamp_ns"].tolist(),
-                                       self.cam_published.topic_records(topic)["sample_ns"].tolist()))
-                        for name, topic in CAMERA_TOPICS.items()}
-        frames = sorted(int(p.stem) for p in (self.clip / "time_syn").glob("*.json"))
-        self.assertGreater(len(frames), 50)
-        for index in frames:
-            time_syn = json.loads((self.clip / "time_syn" / f"{index}.json").read_text())
-            for name, key in TIME_SYN_KEYS.items():
-                if key not in time_syn:
-                    continue
-                image = cv2.imread(str(self.clip / CLIP_FOLDERS[name] / f"{index}.png"))
-                self.assertEqual(decode_capture_time_ns(image), true_capture[name][stamp_ns(time_syn[key])],
-                                 f"frame {index} {name}")
+        assert_frames_show_true_capture_time(self, self.clip, self.cam_published, min_frames=50)
 
     def test_interpolated_kinematics_match_the_trajectory(self):
         worst_position_m, worst_angle_rad = 0.0, 0.0

@@ -218,6 +218,8 @@ def _timetable_from_entries(path: pathlib.Path, entries: List[dict], finalized: 
                  if has_bytes else None)
     except (KeyError, TypeError, ValueError) as err:
         raise RawLogError(f"{path}: timetable entry without a valid {err} field") from err
+    except OverflowError as err:  # a stamp or offset beyond int64 (or Infinity): corrupt, not a crash
+        raise RawLogError(f"{path}: timetable value out of the int64 range ({err})") from err
     if frames != list(range(len(frames))):
         first_bad = next(i for i, frame in enumerate(frames) if frame != i)
         raise RawLogError(f"{path}: frame numbers are not 0, 1, 2, ... (entry {first_bad} is frame "

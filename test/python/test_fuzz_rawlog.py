@@ -94,13 +94,13 @@ def test_damaged_kin_logs_are_read_or_refused_by_name(data):
     _read_kin(data)
 
 
-INT64 = st.integers(-2**63, 2**63 - 1)
+BEYOND_INT64 = st.integers(-2**70, 2**70)
 json_values = st.recursive(
-    st.none() | st.booleans() | INT64 | st.floats(allow_nan=True, allow_infinity=False) | st.text(max_size=8),
+    st.none() | st.booleans() | BEYOND_INT64 | st.floats(allow_nan=True) | st.text(max_size=8),
     lambda children: st.lists(children, max_size=4) | st.dictionaries(st.text(max_size=12), children, max_size=4),
     max_leaves=5)
 timetable_entries = st.fixed_dictionaries(
-    {"frame": st.integers(0, 3) | json_values, "timestamp_ns": INT64 | json_values},
+    {"frame": st.integers(0, 3) | json_values, "timestamp_ns": BEYOND_INT64 | json_values},
     optional={"receive_ns": json_values | st.integers(0, 2**62), "byte_offset": json_values | st.integers(0, 99),
               "byte_size": json_values | st.integers(0, 99)})
 
@@ -137,12 +137,12 @@ def test_timetables_are_read_or_refused_by_name(text):
     _read_timetable(text)
 
 
-@pytest.mark.xfail(strict=True, reason="read_timetable lets OverflowError escape for a stamp beyond int64 "
-                   "(or Infinity); fix: catch OverflowError with the other conversion errors in "
-                   "_timetable_from_entries")
-def test_timetable_with_a_stamp_beyond_int64_is_a_raw_log_error():
-    for value in ("1e400", str(2**64)):
-        _read_timetable('[{"frame": 0, "timestamp_ns": %s}]' % value)
+def test_timetable_with_a_stamp_beyond_int64_is_a_raw_log_error(tmp_path):
+    for value in ("1e400", "Infinity", str(2**64)):
+        path = tmp_path / "timetable.json"
+        path.write_text('[{"frame": 0, "timestamp_ns": %s}]' % value)
+        with pytest.raises(RawLogError, match="out of the int64 range"):
+            rawlog.read_timetable(path)
 
 
 @pytest.fixture(scope="module")

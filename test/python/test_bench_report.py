@@ -30,7 +30,7 @@ def results(online_kept_up=True):
         "offline": {"recorder": "offline", "source": source(), "usage": usage(),
                     "output_rate_hz": {"/endoscope/left/image_raw": 60.0, "/side/image_raw": 30.0},
                     "frames": {"fraction": 1.0}, "samples": {"fraction": 0.999},
-                    "detached_match": {"wall_per_recorded_s": 0.8, "sync": sync(0.25)}},
+                    "detached_match": {"wall_per_recorded_s": 0.8, "output_rate_hz": 9.9, "sync": sync(0.25)}},
         "rosbag": {"recorder": "rosbag", "error": "rosbag exited with code 1"}}}
 
 
@@ -42,7 +42,7 @@ def test_rows_show_each_column_and_mark_runs_whose_source_fell_behind():
     assert "BEHIND (/endoscope/left/image_raw 40.0/60 Hz)" in online and "(14.00)" in online
     assert "(0.300 ± 0.100)" in online
     assert "| ok |" in offline and "L 60.0 / S 30.0" in offline and "100.0 %" in offline and "99.9 %" in offline
-    assert "0.250 ± 0.100" in offline and "0.80 x" in offline and "| 300 |" in offline and "| 50.0 |" in offline
+    assert "0.250 ± 0.100" in offline and "0.80 x (9.9 Hz clip)" in offline and "| 300 |" in offline and "| 50.0 |" in offline
     assert "FAILED: rosbag exited with code 1" in rosbag
 
 
@@ -63,6 +63,7 @@ def test_paper_comparison_gives_ours_over_paper():
     assert "| 4.04 | 14.000 | 3.465 |" in row
     row = next(line for line in text.splitlines() if line.startswith("| offline: left frames on disk"))
     assert "| 10 | 60.000 | 6.000 |" in row
+    assert "| offline: detached matching time ÷ recorded time | 3-5 | 0.800 | 0.160-0.267 |" in text
     no_side = report.paper_comparison("no-side", results()["paper"], side_camera=False)
     assert "| offline: left frames on disk per s (Hz) | 15 | 60.000 | 4.000 |" in no_side
 

@@ -90,6 +90,7 @@ def row(scenario: str, result: Mapping[str, Any]) -> List[str]:
     samples = result.get("samples")
     kin_truth, img_truth = truth.get("kinematic_topics") or {}, truth.get("image_topics") or {}
     detached = _get(result, "detached_match", "wall_per_recorded_s")
+    detached_hz = _get(result, "detached_match", "output_rate_hz")
     cells = [scenario, result["recorder"], source_text(result), output_rate_text(result),
              _pct(frames.get("fraction")),
              "n/a (one per packet)" if samples is None else _pct(samples.get("fraction")),
@@ -97,7 +98,8 @@ def row(scenario: str, result: Mapping[str, Any]) -> List[str]:
              _num(latency.get("median_ms"), 3), _num(latency.get("p99_ms"), 3), _num(latency.get("max_ms"), 3),
              f"{_num(kin_truth.get('mean_ms'))} / {_num(img_truth.get('mean_ms'), 3)}" if kin_truth.get("count") else "-",
              _num(usage.get("cpu_s_per_recorded_s")), _num((usage.get("peak_rss_bytes") or 0) / MB, 0),
-             _num((usage.get("bytes_per_recorded_s") or 0) / MB, 1), _num(detached) + " x" if detached else "-"]
+             _num((usage.get("bytes_per_recorded_s") or 0) / MB, 1),
+             f"{_num(detached)} x ({_num(detached_hz, 1)} Hz clip)" if detached else "-"]
     if not counted(result):
         cells[3:] = [f"({c})" if c not in ("-", "") else c for c in cells[3:]]
     return cells
@@ -140,10 +142,14 @@ def paper_comparison(scenario: str, by_recorder: Mapping[str, Mapping[str, Any]]
     ]
     rows = []
     for label, paper, ours in lines:
-        paper_text = (f"{PAPER_DETACHED_PER_RECORDED[0]:g}-{PAPER_DETACHED_PER_RECORDED[1]:g}"
-                      if "detached" in label else f"{paper:g}")
+        if "detached" in label:  # the paper gives a range: ours over each end
+            low, high = PAPER_DETACHED_PER_RECORDED
+            ratios = [ratio(ours, low), ratio(ours, high)]
+            ratio_text = "-" if ratios[0] is None else f"{ratios[1]:.3f}-{ratios[0]:.3f}"
+            rows.append([label, f"{low:g}-{high:g}", _num(ours, 3), ratio_text])
+            continue
         r = ratio(ours, paper)
-        rows.append([label, paper_text, _num(ours, 3), "-" if r is None else f"{r:.3f}"])
+        rows.append([label, f"{paper:g}", _num(ours, 3), "-" if r is None else f"{r:.3f}"])
     marked = [] if all(counted(r) for r in by_recorder.values() if "error" not in r) else \
         ["", "(the simulator fell behind in at least one run of this scenario: see the source column)"]
     return "\n".join([markdown_table(("metric", "paper", f"ours ({scenario})", "ours ÷ paper"), rows)] + marked)

@@ -313,19 +313,26 @@ def _find_resumable(data_root: pathlib.Path, raw_dir: pathlib.Path, options: Mat
     return None
 
 
-def _copy_calibration(recording: RawRecording, writer: ClipWriter) -> List[str]:
-    """camera_calibration/ from the raw log (configured files, else the received camera_info)."""
-    copied = []
+def _calibration_source(recording: RawRecording) -> pathlib.Path:
+    """The raw log's calibration folder (configured files, else the received camera_info).
+
+    Looked up before the clip folder is created, so a raw log without one leaves nothing behind."""
     for folder in ("camera_calibration", "camera_info"):
         source = recording.path / folder
         if (source / "left.yaml").is_file():
-            for name in ("left.yaml", "right.yaml", "stereo_calib_params.json"):
-                if (source / name).is_file():
-                    shutil.copyfile(source / name, writer.path / schema.CALIBRATION_FOLDER / name)
-                    copied.append(f"{folder}/{name}")
-            return copied
+            return source
     raise MatchError(f"{recording.path}: no left.yaml in camera_calibration/ or camera_info/ (camera_info never "
                      "received?): the clip format needs the left camera's calibration")
+
+
+def _copy_calibration(source: pathlib.Path, writer: ClipWriter) -> List[str]:
+    """camera_calibration/ of the clip from the folder _calibration_source found."""
+    copied = []
+    for name in ("left.yaml", "right.yaml", "stereo_calib_params.json"):
+        if (source / name).is_file():
+            shutil.copyfile(source / name, writer.path / schema.CALIBRATION_FOLDER / name)
+            copied.append(f"{source.name}/{name}")
+    return copied
 
 
 def _clip_meta(recording: RawRecording) -> dict:
@@ -408,6 +415,7 @@ def run_match(raw_dir, data_root, options: MatchOptions,
     for stream_id in recording.empty_streams:
         log(f"warning: {stream_id} recorded nothing; it is absent from the clip")
     plan = plan_match(recording, options)
+    calibration_source = _calibration_source(recording)
     data_root = pathlib.Path(data_root)
     clip_dir = _find_resumable(data_root, raw_dir, options)
     resumed = clip_dir is not None
@@ -419,7 +427,7 @@ def run_match(raw_dir, data_root, options: MatchOptions,
     except (ClipError, OSError) as err:
         raise MatchError(f"cannot create the clip under {data_root}: {err}") from err
     atomic_write_json(clip_dir / SOURCE_FILE, {"raw_dir": str(raw_dir.resolve()), "options": options.identity()})
-    calibration = _copy_calibration(recording, writer)
+    calibration = _copy_calibration(calibration_source, writer)
     hand_eye = sorted((recording.path / "hand_eye_calibration").glob("*.json"))
     writer.copy_hand_eye(hand_eye)
     done = writer.complete_frames()

@@ -121,23 +121,12 @@ def test_detached_match_refuses_a_damaged_raw_log_before_writing(tmp_path, case)
     assert clips_under(tmp_path / "out") == [], "a refused raw log left a clip folder"
 
 
-@pytest.mark.xfail(strict=True, reason="detached_match creates offline_data/<n>/ before it looks for the "
-                   "calibration; fix: look up left.yaml (_copy_calibration's source) before next_clip_dir()")
 def test_detached_match_without_calibration_creates_nothing(tmp_path):
     raw = raw_log_factory.make_raw_log(tmp_path / "root")
     _remove_calibration(raw)
     status, lines = run_detached_match(raw, tmp_path / "out")
     assert_one_line_error(status, lines, "detached_match", "no left.yaml")
     assert clips_under(tmp_path / "out") == []
-
-
-def test_detached_match_without_calibration_never_leaves_a_finished_clip(tmp_path):
-    raw = raw_log_factory.make_raw_log(tmp_path / "root")
-    _remove_calibration(raw)
-    status, lines = run_detached_match(raw, tmp_path / "out")
-    assert_one_line_error(status, lines, "detached_match", "no left.yaml", "calibration")
-    for clip in clips_under(tmp_path / "out"):
-        assert (clip / IN_PROGRESS_MARKER).exists(), f"{clip} looks finished"
 
 
 def test_undecodable_frame_is_an_error_and_the_clip_stays_unfinished(tmp_path):

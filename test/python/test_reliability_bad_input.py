@@ -19,7 +19,6 @@ import clip_factory
 import raw_log_factory
 from surgsync import dataset, rawlog, sync_report
 from surgsync.clip import errors, validate_clip
-from surgsync.clip.schema import IN_PROGRESS_MARKER
 
 REPO = pathlib.Path(__file__).resolve().parents[2]
 ENV = dict(os.environ, PYTHONPATH=str(REPO / "src"))

@@ -19,13 +19,15 @@ def executable(name):
     return found[0]
 
 
-def start_recorder(kind, name, data_root, *params, log_dir=None):
-    """online_recorder or raw_logger as a child process, output to <log_dir>/<name>.log."""
+def start_recorder(kind, name, data_root, *params, log_dir=None, stdin=None):
+    """online_recorder or raw_logger as a child process, output to <log_dir>/<name>.log; `stdin` a
+    file descriptor (a pty's, for the `q` key) or None."""
     log_path = pathlib.Path(log_dir or data_root) / f"{name}.log"
     log_path.parent.mkdir(parents=True, exist_ok=True)
     log = open(log_path, "w")
     process = subprocess.Popen([executable(RECORDER_EXECUTABLES[kind]), f"__name:={name}",
-                                f"_data_root:={data_root}", *params], stdout=log, stderr=subprocess.STDOUT)
+                                f"_data_root:={data_root}", *params], stdout=log, stderr=subprocess.STDOUT,
+                               stdin=stdin if stdin is not None else subprocess.DEVNULL)
     process.log_path = log_path
     return process
 

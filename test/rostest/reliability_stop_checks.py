@@ -10,6 +10,7 @@ import argparse
 import json
 import os
 import pathlib
+import pty
 import random
 import shutil
 import signal
@@ -29,7 +30,7 @@ from surgsync.clip import RawClip, errors, schema, validate_clip
 from surgsync.clip.reader import frame_indices
 
 ARGS = None
-STOPS = ("SIGINT", "SIGTERM", "service", "SIGKILL")
+STOPS = ("SIGINT", "SIGTERM", "service", "q", "SIGKILL")  # q: the key, typed into a pty as stdin
 SENTINEL = "do_not_touch.txt"
 PRE_EXISTING_INDEX = 7
 # After SIGKILL an online clip is unfinished: these findings are expected, nothing else.
@@ -49,8 +50,10 @@ def complete_frames(clip_dir):
     return sorted(set.intersection(*sets))
 
 
-def deliver(stop, process, name):
-    if stop == "service":
+def deliver(stop, process, name, terminal):
+    if stop == "q":
+        os.write(terminal, b"q")
+    elif stop == "service":
         rospy.wait_for_service(f"/{name}/stop", timeout=30)
         response = rospy.ServiceProxy(f"/{name}/stop", Trigger)()
         assert response.success, response.message
@@ -84,18 +87,23 @@ class Rounds:
             common = ["_contact:=false", "_status_period:=5"]
             names = {kind: f"{kind}_{stop.lower()}" for kind in cls.roots}
             existing = {kind: output_dirs(kind, root) for kind, root in cls.roots.items()}
-            processes = {kind: start_recorder(kind, names[kind], cls.roots[kind], *common, log_dir=cls.work)
+            terminals = {kind: pty.openpty() for kind in cls.roots}  # (controller, recorder's stdin)
+            processes = {kind: start_recorder(kind, names[kind], cls.roots[kind], *common, log_dir=cls.work,
+                                              stdin=terminals[kind][1])
                          for kind in cls.roots}
             for kind, process in processes.items():
                 wait_for_frames(kind, cls.roots[kind], 30, process=process, existing=existing[kind])
             time.sleep(delay_s)
             for kind, process in processes.items():
-                deliver(stop, process, names[kind])
+                deliver(stop, process, names[kind], terminals[kind][0])
             outcome = {"delay_s": delay_s}
             for kind, process in processes.items():
                 outcome[f"{kind}_rc"] = process.wait(timeout=60)
                 outcome[f"{kind}_dir"] = output_dirs(kind, cls.roots[kind])[-1]
                 outcome[f"{kind}_log"] = process.log_path.read_text()
+            for controller, recorder_side in terminals.values():
+                os.close(controller)
+                os.close(recorder_side)
             outcome["match"] = detached_match(outcome["offline_dir"], cls.matched_root)
             cls.results[stop] = outcome
             print(f"reliability_stop: {stop} after {delay_s:.2f} s: online rc {outcome['online_rc']}, "
@@ -109,14 +117,14 @@ class StopChecks(unittest.TestCase):
         cls.results = Rounds.results
 
     def test_clean_stops_leave_a_valid_online_clip(self):
-        for stop in ("SIGINT", "SIGTERM", "service"):
+        for stop in ("SIGINT", "SIGTERM", "service", "q"):
             outcome = self.results[stop]
             clip = outcome["online_dir"]
             self.assertEqual(outcome["online_rc"], 0, f"{stop}: {outcome['online_log'][-2000:]}")
             self.assertEqual(errors(validate_clip(clip)), [], stop)
             self.assertGreater(len(RawClip(clip)), 5, stop)
             report = json.loads((clip / "recording_report.json").read_text())
-            self.assertIn("stop" if stop == "service" else stop, report["stop_reason"])
+            self.assertIn({"service": "stop", "q": "q key"}.get(stop, stop), report["stop_reason"])
             self.assertEqual(report["packets_written"], len(RawClip(clip)))
 
     def test_sigkill_leaves_an_online_clip_marked_unfinished_whose_complete_frames_read_back(self):

@@ -13,6 +13,7 @@ calibration_dir: ""         # folder with left.yaml, right.yaml[, stereo_calib_p
 hand_eye_dir: ""            # every *.json in it is copied to hand_eye_calibration/; "": folder left empty
 duration: 0.0               # s; stop after this long (0: until q, Ctrl-C or ~stop)
 no_data_warning: 3.0        # s; warn about each topic that received nothing this long after start
+nodelet_exit_when_done: true  # nodelet only: when the recording ends (~duration, ~stop) shut the manager down, as the node exits; false: leave it and its other nodelets (cameras) running
 # meta_data.json ("" is written as null)
 user_id: ""
 skill_level: ""             # Expert | Intermediate | Novice | Others

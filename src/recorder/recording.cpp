@@ -25,11 +25,12 @@ int runRecordingNode(Recording& recording, ros::NodeHandle private_nh) {
 
 RecordingThread::RecordingThread(Recording& recording, ros::NodeHandle private_nh)
     : stop_(private_nh, ProcessControls::kNone) {
+  private_nh.param("nodelet_exit_when_done", exit_when_done_, exit_when_done_);
   thread_ = std::thread([this, &recording, name = private_nh.getNamespace()] {
     if (runRecording(recording, stop_) != 0) {
       ROS_ERROR("%s: the recording ended without a finalized output (see above)", name.c_str());
     }
-    if (!unloading_ && ros::ok()) {
+    if (exit_when_done_ && !unloading_ && ros::ok()) {
       ROS_INFO("%s: recording ended (%s); shutting the process down", name.c_str(),
                stop_.reason().c_str());
       ros::requestShutdown();

@@ -43,7 +43,8 @@ int runRecordingNode(Recording& recording, ros::NodeHandle private_nh);
 // A recording inside another process (nodelet): runRecording on its own thread, `~stop` and
 // `~duration` as for the node, no signal handlers. Destroying it stops and finalizes the recording
 // (nodelet unloaded, manager shut down) before returning. A recording that ends by itself (~stop,
-// ~duration) shuts the process down, as the node's exit ends a launch where it is required.
+// ~duration) shuts the process down, as the node's exit ends a launch where it is required,
+// unless ~nodelet_exit_when_done is false (the manager's other nodelets, cameras, keep running).
 class RecordingThread {
  public:
   RecordingThread(Recording& recording, ros::NodeHandle private_nh);
@@ -53,6 +54,7 @@ class RecordingThread {
 
  private:
   StopControl stop_;
+  bool exit_when_done_ = true;
   std::atomic<bool> unloading_{false};
   std::thread thread_;
 };

@@ -77,33 +77,20 @@ def read_everything(clip):
     clip.camera_calibration("right")
 
 
-def known_defect(reason):
-    return pytest.mark.xfail(strict=True, reason=f"known defect in surgsync.clip; fix: {reason}")
-
-
-TIME_SYN_DEFECT = known_defect("schema.parse_time_syn must raise ClipFormatError when time_syn is not a JSON "
-                               "object (it raises TypeError for null, a list, a number)")
-CALIBRATION_DEFECT = known_defect("calibration.read_camera_yaml must raise ClipFormatError for a file that is "
-                                  "not UTF-8 (UnicodeDecodeError escapes), lacks image_height (KeyError) or "
-                                  "holds a non-number (TypeError/ValueError from int())")
-# file group -> known defect of the validator on it (None: none known)
+# file groups the validator and the readers are fuzzed on
 VALIDATOR_CASES = [
     pytest.param(("kinematic/PSM1/1.json", "kinematic/ECM/0.json"), id="kinematic"),
     pytest.param(("annotation/phase/0.json", "annotation/step/1.json"), id="phase_step"),
-    pytest.param(("time_syn/1.json",), id="time_syn", marks=TIME_SYN_DEFECT),
-    pytest.param(("annotation/contact_detection/1.json", "meta_data.json"), id="contact_meta", marks=known_defect(
-        "validate._check_annotations and _check_meta must report E_CONTACT/E_META when the file is not a JSON "
-        "object (a list gives AttributeError on .get, a number TypeError)")),
-    pytest.param(YAML_FILES, id="calibration", marks=CALIBRATION_DEFECT),
+    pytest.param(("time_syn/1.json",), id="time_syn"),
+    pytest.param(("annotation/contact_detection/1.json", "meta_data.json"), id="contact_meta"),
+    pytest.param(YAML_FILES, id="calibration"),
 ]
 READER_CASES = [
     pytest.param(("kinematic/PSM1/1.json", "kinematic/ECM/0.json", "annotation/contact_detection/1.json",
                   "meta_data.json"), id="kinematic_contact_meta"),
-    pytest.param(("time_syn/1.json",), id="time_syn", marks=TIME_SYN_DEFECT),
-    pytest.param(("annotation/phase/0.json", "annotation/step/1.json"), id="phase_step", marks=known_defect(
-        "RawClip.phase/step must raise ClipFormatError for a label file that is not {\"phase\": ...} "
-        "(KeyError, TypeError escape)")),
-    pytest.param(YAML_FILES, id="calibration", marks=CALIBRATION_DEFECT),
+    pytest.param(("time_syn/1.json",), id="time_syn"),
+    pytest.param(("annotation/phase/0.json", "annotation/step/1.json"), id="phase_step"),
+    pytest.param(YAML_FILES, id="calibration"),
 ]
 
 
@@ -145,7 +132,6 @@ def test_kinematic_parser_raises_only_documented_errors(value):
         pass
 
 
-@TIME_SYN_DEFECT
 @fuzz(100)
 @given(json_values)
 def test_time_syn_parser_raises_only_documented_errors(value):

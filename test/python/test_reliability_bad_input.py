@@ -238,9 +238,8 @@ def test_process_refuses_a_frame_missing_from_one_folder(clip):
 
 # The YAML parser's own message spans several lines (problem, context, a caret under the column).
 YAML_MESSAGE_XFAIL = pytest.mark.xfail(strict=True, reason="a YAML parse error is printed over several lines; "
-                                       "fix: surgsync.process.config.load_config and surgsync.clip.calibration."
-                                       "read_camera_yaml should report yaml.MarkedYAMLError as '<problem> at line "
-                                       "<n>, column <c>' on one line")
+                                       "fix: surgsync.process.config.load_config should report "
+                                       "yaml.MarkedYAMLError on one line (surgsync.clip.io.yaml_error_text)")
 
 
 @YAML_MESSAGE_XFAIL
@@ -252,7 +251,6 @@ def test_process_refuses_a_malformed_config_file(clip, tmp_path):
     assert not (clip / "preprocess").exists()
 
 
-@YAML_MESSAGE_XFAIL
 def test_process_refuses_a_malformed_calibration_file_in_one_line(clip):
     (clip / "camera_calibration" / "right.yaml").write_text("image_width: [unclosed\n")
     status, lines = run_process(clip, "rectify")
@@ -265,8 +263,6 @@ def test_validator_flags_a_malformed_calibration_file(clip):
     assert "E_CALIBRATION" in {issue.code for issue in errors(validate_clip(clip))}
 
 
-@pytest.mark.xfail(strict=True, reason="validate_clip reads only the PNG header, so a PNG cut short (a full "
-                   "disk, a copy interrupted) passes; fix: also require the IEND chunk in the last 12 bytes")
 def test_validator_flags_a_truncated_png(clip):
     _truncate_png(clip)
     assert "E_IMAGE_FORMAT" in {issue.code for issue in errors(validate_clip(clip))}

@@ -11,6 +11,7 @@ import numpy as np
 import yaml
 
 from .errors import ClipFormatError
+from .io import yaml_error_text
 
 
 @dataclasses.dataclass(frozen=True)
@@ -38,8 +39,10 @@ def _matrix(doc: Dict[str, Any], key: str, rows: int, cols: int, path) -> np.nda
     try:
         block = doc[key]
         data = np.asarray(block["data"] if isinstance(block, dict) else block, dtype=float)
+        if not np.all(np.isfinite(data)):
+            raise ValueError("not finite")
         return data.reshape(rows, cols) if cols > 1 else data.reshape(-1)
-    except (KeyError, TypeError, ValueError) as err:
+    except (KeyError, TypeError, ValueError, OverflowError) as err:
         raise ClipFormatError(f"{path}: field {key!r} missing or not a {rows}x{cols} matrix") from err
 
 
@@ -48,12 +51,18 @@ def read_camera_yaml(path) -> CameraCalibration:
     path = pathlib.Path(path)
     try:
         doc = yaml.safe_load(path.read_text())
-    except (OSError, yaml.YAMLError) as err:
+    except (OSError, UnicodeDecodeError) as err:
         raise ClipFormatError(f"cannot read camera calibration {path}: {err}") from err
-    if not isinstance(doc, dict) or "image_width" not in doc:
-        raise ClipFormatError(f"{path} is not a camera_info YAML (no image_width)")
+    except yaml.YAMLError as err:
+        raise ClipFormatError(f"{path} is not valid YAML: {yaml_error_text(err)}") from err
+    if not isinstance(doc, dict) or "image_width" not in doc or "image_height" not in doc:
+        raise ClipFormatError(f"{path} is not a camera_info YAML (needs image_width and image_height)")
+    try:
+        width, height = int(doc["image_width"]), int(doc["image_height"])
+    except (TypeError, ValueError) as err:
+        raise ClipFormatError(f"{path}: image_width/image_height must be integers") from err
     return CameraCalibration(
-        width=int(doc["image_width"]), height=int(doc["image_height"]),
+        width=width, height=height,
         camera_name=str(doc.get("camera_name", path.stem)),
         K=_matrix(doc, "camera_matrix", 3, 3, path),
         D=_matrix(doc, "distortion_coefficients", 1, 1, path),

@@ -27,6 +27,13 @@ def atomic_write_text(path, text: str, fsync: bool = False) -> None:
     atomic_write_bytes(path, text.encode(), fsync=fsync)
 
 
+def yaml_error_text(err: Exception) -> str:
+    """A YAML parser error on one line: '<problem> at line <n>, column <c>' (its own spans several)."""
+    mark = getattr(err, "problem_mark", None)
+    problem = getattr(err, "problem", None) or str(err).splitlines()[0]
+    return f"{problem} at line {mark.line + 1}, column {mark.column + 1}" if mark else problem
+
+
 def read_json(path) -> Any:
     with open(path, "rb") as handle:
         return json.load(handle)

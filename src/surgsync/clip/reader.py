@@ -52,8 +52,10 @@ class RawClip:
             return read_json(path)
         except FileNotFoundError as err:
             raise ClipError(f"{path} is missing") from err
-        except ValueError as err:
+        except ValueError as err:  # UnicodeDecodeError included
             raise ClipFormatError(f"{path} is not valid JSON: {err}") from err
+        except OSError as err:
+            raise ClipError(f"cannot read {path}: {err}") from err
 
     def streams(self) -> List[str]:
         """Camera streams present: left, right, side (side1 offline)."""
@@ -87,16 +89,23 @@ class RawClip:
     def contact(self, index: int) -> Dict[str, int]:
         return self._json(f"annotation/contact_detection/{int(index)}.json")
 
+    def _label(self, kind: str, index: int) -> Any:
+        relative = f"annotation/{kind}/{int(index)}.json"
+        record = self._json(relative)
+        if not isinstance(record, dict) or kind not in record:
+            raise ClipFormatError(f"{self.path / relative} must be {{\"{kind}\": ...}}")
+        return record[kind]
+
     def phase(self, index: int) -> Optional[str]:
-        return self._json(f"annotation/phase/{int(index)}.json")["phase"]
+        return self._label("phase", index)
 
     def step(self, index: int) -> Optional[str]:
-        return self._json(f"annotation/step/{int(index)}.json")["step"]
+        return self._label("step", index)
 
     def gesture(self, index: int) -> Optional[Dict[str, Optional[str]]]:
         """Per-PSM gesture ids, or None where the (optional, maybe partial) gesture file is absent."""
         path = self.path / schema.GESTURE_FOLDER / f"{int(index)}.json"
-        return self._json(str(path.relative_to(self.path)))["gesture"] if path.exists() else None
+        return self._label("gesture", index) if path.exists() else None
 
     def meta(self) -> Dict[str, Any]:
         return self._json(schema.META_FILE)

@@ -75,7 +75,7 @@ def stamp_from_dict(stamp: Mapping[str, Any]) -> int:
     """The header-stamp dict of time_syn -> integer nanoseconds."""
     try:
         return int(stamp["sec"]) * NS_PER_S + int(stamp["nsec"])
-    except (KeyError, TypeError, ValueError) as err:
+    except (KeyError, TypeError, ValueError, OverflowError) as err:
         raise ClipFormatError(f"not a stamp {{'sec', 'nsec'}}: {stamp!r}") from err
 
 
@@ -214,11 +214,18 @@ def time_syn_record(image_stamps_ns: Mapping[str, int],
 
 def parse_time_syn(obj: Mapping[str, Any]) -> Dict[str, Any]:
     """time_syn/<i>.json -> {"images": {stream: ns}, "kinematics": {arm: {topic: ns}}}."""
+    if not isinstance(obj, Mapping):
+        raise ClipFormatError(f"time_syn must be a JSON object, got {type(obj).__name__}")
     if "image_left_stamp" not in obj:
         raise ClipFormatError("time_syn has no image_left_stamp (the master clock)")
     images = {stream: stamp_from_dict(obj[key]) for stream, key in IMAGE_STAMP_KEYS.items() if key in obj}
     kinematics: Dict[str, Dict[str, int]] = {}
-    for arm, blocks in obj.get("Kinematics_set_1", {}).items():
+    arms = obj.get("Kinematics_set_1", {})
+    if not isinstance(arms, Mapping):
+        raise ClipFormatError("time_syn: Kinematics_set_1 must be an object of arms")
+    for arm, blocks in arms.items():
+        if not isinstance(blocks, Mapping) or not all(isinstance(b, Mapping) for b in blocks.values()):
+            raise ClipFormatError(f"time_syn: Kinematics_set_1.{arm} must be an object of stamp blocks")
         for topic, (block, _, key) in KINEMATIC_TOPICS.items():
             if key in blocks.get(block, {}):
                 kinematics.setdefault(arm, {})[topic] = stamp_from_dict(blocks[block][key])

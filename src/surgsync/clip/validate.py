@@ -22,6 +22,7 @@ from .io import read_json
 
 _INDEX_NAME = re.compile(r"^(0|[1-9][0-9]*)\.(json|png)$")
 _PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+_PNG_END = b"\x00\x00\x00\x00IEND\xaeB`\x82"  # the IEND chunk: length 0, type, CRC
 
 
 class Severity(enum.Enum):
@@ -54,11 +55,20 @@ class _Findings:
 
 
 def png_header(path: pathlib.Path):
-    """(width, height, bit_depth, colour_type) from the IHDR chunk, without decoding the image."""
+    """(width, height, bit_depth, colour_type) from the IHDR chunk, without decoding the image.
+
+    The file must also end in the IEND chunk: a PNG cut short (full disk, interrupted copy) fails.
+    """
     with open(path, "rb") as handle:
         head = handle.read(33)
+        handle.seek(0, 2)
+        size = handle.tell()
+        handle.seek(max(0, size - len(_PNG_END)))
+        tail = handle.read()
     if len(head) < 33 or head[:8] != _PNG_SIGNATURE or head[12:16] != b"IHDR":
         raise ClipFormatError(f"{path} is not a PNG file")
+    if tail != _PNG_END:
+        raise ClipFormatError(f"{path} is cut short (no IEND chunk at its end)")
     width, height, depth, colour = struct.unpack(">IIBB", head[16:26])
     return width, height, depth, colour
 
@@ -130,6 +140,8 @@ def _check_time_syn(clip: pathlib.Path, index: int, out: _Findings) -> Optional[
 def _check_annotations(clip: pathlib.Path, index: int, out: _Findings) -> None:
     try:
         contact = read_json(clip / "annotation/contact_detection" / f"{index}.json")
+        if not isinstance(contact, dict):
+            raise ValueError("must be a JSON object {\"PSM1\": 0|1, \"PSM2\": 0|1}")
         for arm in schema.CONTACT_ARMS:
             if contact.get(arm) not in (0, 1):
                 out.add("E_CONTACT", f"annotation/contact_detection/{index}.json: {arm} must be 0 or 1, "
@@ -167,6 +179,9 @@ def _check_meta(clip: pathlib.Path, out: _Findings) -> None:
         meta = read_json(path)
     except ValueError as err:
         out.add("E_META", f"meta_data.json: {err}")
+        return
+    if not isinstance(meta, dict):
+        out.add("E_META", "meta_data.json must be a JSON object")
         return
     for key in ("operator_skill_level", "case_type"):
         if key not in meta or not (meta[key] is None or isinstance(meta[key], str)):

@@ -75,6 +75,7 @@ def main():
         return listen(args.listen, args.seconds)
 
     os.environ["ROS_MASTER_URI"] = f"http://localhost:{args.port}"
+    os.environ.update(ROS_IP="127.0.0.1")  # the master and nodes listen on loopback only
     procs = [subprocess.Popen(["roscore", "-p", str(args.port)], stdout=subprocess.DEVNULL,
                               stderr=subprocess.DEVNULL)]
     try:

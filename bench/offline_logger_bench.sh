@@ -10,7 +10,7 @@ source "$(dirname "$0")/../scripts/common.sh"
 surgsync_source_ws
 seconds="${1:-10}"; port="${2:-11611}"; shift $(( $# > 2 ? 2 : $# )) || true
 work="$(mktemp -d /tmp/surgsync_offline_bench_XXXX)"
-export ROS_MASTER_URI="http://localhost:${port}" ROS_LOG_DIR="${work}/log"
+export ROS_MASTER_URI="http://localhost:${port}" ROS_IP=127.0.0.1 ROS_LOG_DIR="${work}/log"
 pids=()
 cleanup() { for pid in "${pids[@]}"; do kill -INT "${pid}" 2>/dev/null || true; done; sleep 2
             for pid in "${pids[@]}"; do kill "${pid}" 2>/dev/null || true; done; }

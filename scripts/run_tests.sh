@@ -4,6 +4,8 @@
 set -uo pipefail
 source "$(dirname "$0")/common.sh"
 surgsync_source_ws || exit 1
+# rostest's masters and the nodes of every test listen on loopback only.
+export ROS_IP=127.0.0.1
 results="${SURGSYNC_WS}/build/test_results/surgsync"
 rm -rf "${results}"
 mkdir -p "${results}"

@@ -61,15 +61,12 @@ def test_master_binds_to_every_interface_without_ros_ip(tmp_path):
 
 
 LOOPBACK_SETTING = re.compile(r"ROS_IP[\"']?\s*[=:,]\s*[\"']?127\.0\.0\.1|ROS_HOSTNAME[\"']?\s*[=:,]\s*[\"']?localhost")
-NOT_LOOPBACK = pytest.mark.xfail(strict=True, reason="starts a master without ROS_IP=127.0.0.1 (or "
-                                 "ROS_HOSTNAME=localhost), so it listens on every interface; fix: set it in the "
-                                 "environment the master and nodes get, as scripts/demo.sh does")
 MASTER_STARTERS = [
     pytest.param("scripts/demo.sh", id="demo"),
-    pytest.param("scripts/run_tests.sh", id="make_test", marks=NOT_LOOPBACK),  # rostest's masters
+    pytest.param("scripts/run_tests.sh", id="make_test"),  # rostest's masters
     pytest.param("src/surgsync/bench/runner.py", id="make_bench"),
-    pytest.param("bench/offline_logger_bench.sh", id="offline_logger_bench", marks=NOT_LOOPBACK),
-    pytest.param("bench/camera_node_bench.py", id="camera_node_bench", marks=NOT_LOOPBACK),
+    pytest.param("bench/offline_logger_bench.sh", id="offline_logger_bench"),
+    pytest.param("bench/gst_camera_bench.py", id="gst_camera_bench"),
 ]
 
 

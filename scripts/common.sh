@@ -19,4 +19,5 @@ surgsync_source_ws() {
   # shellcheck disable=SC1091
   source "${SURGSYNC_WS}/devel/setup.bash"
   set -u
+  mkdir -p "${ROS_LOG_DIR}"
 }

@@ -18,8 +18,16 @@ import numpy as np
 from .rawlog import KinLog, RawLogError, Timetable, first_non_monotonic, read_kin_log, read_timetable
 
 STREAMS_FILE = "meta/streams.json"
+REPORT_FILE = "meta/recording_report.json"
 END_TIMES_FILE = "meta/end_times.json"
 JPEG_END_OF_IMAGE = b"\xff\xd9"
+# A kinematic sample stamped this far ahead of the log's usual stamp - receive offset (its median,
+# which absorbs a constant clock offset between machines) is a clock jump: dropped.
+STAMP_AHEAD_LIMIT_NS = 500_000_000
+# Out-of-order, duplicated and jumped samples are dropped with a note while they are at most this
+# share of a log (or MAX_DROPPED_SAMPLES_ANYWAY); more means a corrupt log or mixed-up files.
+MAX_DROPPED_FRACTION = 0.05
+MAX_DROPPED_SAMPLES_ANYWAY = 10
 
 
 @dataclasses.dataclass(frozen=True)
@@ -77,6 +85,10 @@ class RawRecording:
         if not clean_stop:
             recording.notes.append("the logger did not stop cleanly (no meta/end_times.json): everything up to "
                                    "its last flush is used")
+        cut_short_reason = _cut_short_reason(path / REPORT_FILE)
+        if cut_short_reason:
+            recording.notes.append(f"the logger was cut short ({cut_short_reason}): the log ends at its last "
+                                   "flush before that")
         for entry in entries:
             try:
                 if entry["kind"] == "image":
@@ -185,7 +197,7 @@ class RawRecording:
             if len(log) == 0:
                 self.empty_streams.append(entry["id"])
                 return
-        _check_monotonic(log.stamps_ns, str(log_path))
+        log = self._drop_unordered_samples(log, log_path)
         stream = KinStream(id=entry["id"], arm=entry["arm"], clip_topic=entry["clip_topic"],
                            topic=entry["topic"], log=log)
         if entry["kind"] == "contact":
@@ -193,12 +205,54 @@ class RawRecording:
         else:
             self.kinematics.append(stream)
 
+    def _drop_unordered_samples(self, log: KinLog, log_path: pathlib.Path) -> KinLog:
+        """The log without clock jumps, duplicated and out-of-order samples (one note says how many);
+        RawLogError when they are too many to be dVRK glitches."""
+        keep, jumped = ordered_sample_mask(log.stamps_ns, log.receive_ns)
+        dropped = len(keep) - int(np.count_nonzero(keep))
+        if dropped == 0:
+            return log
+        if dropped > max(MAX_DROPPED_SAMPLES_ANYWAY, MAX_DROPPED_FRACTION * len(keep)):
+            bad = first_non_monotonic(log.stamps_ns)
+            where = (f" at entry {bad} ({log.stamps_ns[bad - 1]} -> {log.stamps_ns[bad]} ns)"
+                     if bad is not None else "")
+            raise RawLogError(f"{log_path}: stamps go backwards{where}: {dropped} of {len(keep)} samples out of "
+                              "order, duplicated or far ahead of their arrival: corrupt log or mixed-up files")
+        self.notes.append(f"{log_path.name}: {dropped} sample(s) ignored: {jumped} stamped more than "
+                          f"{STAMP_AHEAD_LIMIT_NS // 1_000_000} ms ahead of their arrival (clock jump), "
+                          f"{dropped - jumped} not after the previous sample (duplicated or out of order)")
+        return dataclasses.replace(log, stamps_ns=log.stamps_ns[keep], receive_ns=log.receive_ns[keep],
+                                   values=log.values[keep])
+
     def spans_ns(self) -> Dict[str, tuple]:
         """(first, last) stamp of every stream that takes part in the overlap (not contact: held)."""
         spans = {f"camera {name}": (int(c.stamps_ns[0]), int(c.stamps_ns[-1])) for name, c in self.cameras.items()}
         for stream in self.kinematics:
             spans[stream.id] = (int(stream.stamps_ns[0]), int(stream.stamps_ns[-1]))
         return spans
+
+
+def ordered_sample_mask(stamps_ns: np.ndarray, receive_ns: np.ndarray):
+    """(keep mask, number of jumped samples): a sample is kept when its stamp is not far ahead of its
+    arrival (STAMP_AHEAD_LIMIT_NS beyond the median offset) and is above every kept stamp before it."""
+    offsets_ns = stamps_ns - receive_ns
+    jumped = offsets_ns > np.median(offsets_ns) + STAMP_AHEAD_LIMIT_NS
+    candidates = np.where(jumped, np.iinfo(np.int64).min, stamps_ns)
+    # Kept: strictly above the running maximum of the (non-jumped) stamps before it.
+    previous_max = np.concatenate([[np.iinfo(np.int64).min], np.maximum.accumulate(candidates)[:-1]])
+    keep = ~jumped & (stamps_ns > previous_max)
+    return keep, int(np.count_nonzero(jumped))
+
+
+def _cut_short_reason(report_path: pathlib.Path) -> str:
+    """The logger's stop reason when its report says a write error (disk full) cut it short, else ''."""
+    try:
+        report = json.loads(report_path.read_text())
+    except (OSError, ValueError):
+        return ""
+    if isinstance(report, dict) and report.get("cut_short") is True:
+        return str(report.get("stop_reason", "write error"))
+    return ""
 
 
 def _cut(timetable: Timetable, count: int) -> Timetable:

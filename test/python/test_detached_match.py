@@ -192,6 +192,42 @@ def test_zero_stamped_samples_are_ignored_with_a_note(tmp_path):
     assert errors(validate_clip(result.clip_dir)) == []
 
 
+def _rewrite_stamps(path, change):
+    log = rawlog.read_kin_log(path)
+    stamps = log.stamps_ns.copy()
+    change(stamps)
+    path.write_bytes(rawlog.encode_kin_log(log.topic, log.message_type, log.group_counts, stamps,
+                                           np.asarray(log.receive_ns), np.asarray(log.values)))
+    return log
+
+
+def test_out_of_order_duplicated_and_jumped_samples_are_ignored_with_a_note(tmp_path):
+    raw = factory.make_raw_log(tmp_path)
+    path = raw / "kin" / "ECM_measured_cp.bin"
+
+    def damage(stamps):
+        stamps[200], stamps[201] = stamps[201], stamps[200]  # a pair out of order: 200 is dropped
+        stamps[300] = stamps[299]  # a duplicate
+        stamps[400] += 1_500_000_000  # a clock jump: far ahead of its arrival
+    original = _rewrite_stamps(path, damage)
+    result, _ = _run(raw, tmp_path)
+    assert ("ECM_measured_cp.bin: 3 sample(s) ignored: 1 stamped more than 500 ms ahead of their arrival "
+            "(clock jump), 2 not after the previous sample (duplicated or out of order)") in result.report["cut"]
+    assert errors(validate_clip(result.clip_dir)) == []
+    clip = RawClip(result.clip_dir)
+    used = {clip.time_syn(i)["kinematics"]["ECM"]["measured_cp"] for i in clip.indices}
+    bad = {int(original.stamps_ns[400]) + 1_500_000_000}
+    assert not used & bad
+
+
+def test_a_log_mostly_out_of_order_is_refused(tmp_path):
+    raw = factory.make_raw_log(tmp_path)
+    path = raw / "kin" / "ECM_measured_cp.bin"
+    _rewrite_stamps(path, lambda stamps: stamps.__setitem__(slice(None), stamps[::-1].copy()))
+    with pytest.raises(RawLogError, match="ECM_measured_cp.bin: stamps go backwards at entry 1 .*samples out of order"):
+        _run(raw, tmp_path)
+
+
 def test_mismatched_timetable_after_clean_stop_is_an_error(tmp_path):
     raw = factory.make_raw_log(tmp_path)
     (raw / "right.mjpeg").write_bytes((raw / "right.mjpeg").read_bytes() + b"\xff\xd8junk")

@@ -365,13 +365,12 @@ class OfflineChecks:
         matched = self.r.work / "matched" / "offline_data"
         self.assertFalse(matched.exists() and any(matched.iterdir()), "a refused log left a clip")
 
-    @unittest.expectedFailure
     def test_detached_match_skips_bad_samples_with_a_note(self):
-        """Known gap: one out-of-order or duplicated dVRK stamp makes the whole raw log unmatchable
-        ('stamps go backwards'). Fix in surgsync.raw_recording/detached_match: drop samples whose
-        stamp is not above the previous kept one (and samples far ahead of their receive time),
-        with a note per file, as zero stamps already are."""
+        """One out-of-order or duplicated dVRK stamp, or one clock jump, must not make the raw log
+        unmatchable: such samples are dropped with a note (surgsync.raw_recording)."""
         self.assertEqual(self.r.match.returncode, 0, self.r.match.stderr)
+        self.assertIn("ECM_measured_js.bin: ", self.r.match.stderr)
+        self.assertIn("stamped more than 500 ms ahead of their arrival", self.r.match.stderr)
 
     def cleaned_clip(self):
         self.assertEqual(self.r.cleaned_match.returncode, 0, self.r.cleaned_match.stderr)

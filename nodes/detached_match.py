@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""rosrun surgsync detached_match.py <raw_dir> [--fps 30] [--out <data_root>] [--k 1] [--interpolate linear]
+"""rosrun surgsync detached_match.py <raw_dir> [--fps 30] [--out <data_root>] [--k 1] [--interpolate linear] [--image-tolerance-ms T] [--kinematic-max-gap-ms 50]
 
 Matches an offline raw log (raw_logger) into a raw clip, offline variant. Logic: surgsync.detached_match.
 """
@@ -25,6 +25,13 @@ def parse_args(argv):
     parser.add_argument("--interpolate", choices=INTERPOLATIONS, default="linear",
                         help="value at exactly the reference stamp (linear/slerp) or the closest sample (none)")
     defaults = MatchOptions()
+    parser.add_argument("--image-tolerance-ms", type=float, default=defaults.image_tolerance_ms,
+                        help="farthest a right/side frame may be from the left one; a left frame without "
+                             "one is skipped (default: half that camera's frame period + 5 ms)")
+    parser.add_argument("--kinematic-max-gap-ms", type=float, default=defaults.kinematic_max_gap_ms,
+                        help="farthest apart the two samples interpolated at a frame may be (without "
+                             "interpolation: the closest at most half of it away); else the topic is "
+                             "absent from that frame (default %(default)s)")
     parser.add_argument("--workers", type=int, default=defaults.workers, help="PNG encoder processes")
     parser.add_argument("--png-compression", type=int, default=defaults.png_compression, choices=range(10),
                         metavar="0-9", help="PNG compression level (1: fast)")
@@ -38,7 +45,8 @@ def main(argv=None) -> int:
     # <data_root>/offline_raw/<n> -> <data_root>
     data_root = args.out if args.out is not None else raw_dir.resolve().parent.parent
     options = MatchOptions(fps=args.fps, k=args.k, interpolate=args.interpolate, workers=args.workers,
-                           png_compression=args.png_compression)
+                           png_compression=args.png_compression, image_tolerance_ms=args.image_tolerance_ms,
+                           kinematic_max_gap_ms=args.kinematic_max_gap_ms)
     bar = None
 
     def progress(done, total):

@@ -8,6 +8,13 @@ side frames, per kinematic topic the k closest samples and, with interpolation, 
 the reference stamp (linear; slerp for orientations), contact held. A grid time that selects the
 same left frame as the previous one is skipped, so left stamps strictly increase.
 
+Nothing stale is ever used: a right/side frame counts only within ``image_tolerance_ms`` of the
+reference (default: half that camera's frame period + 5 ms), a kinematic value only when the two
+samples around the reference are at most ``kinematic_max_gap_ms`` apart (without interpolation: the
+closest within half of it). A topic beyond that is absent from the frame (counted per stream in the
+report). A left frame without a frame of every other camera within tolerance is skipped, counted
+per camera, as the online recorder drops such a packet: a clip's image folder holds every frame.
+
 ``plan_match`` and ``plan_frame`` are pure (numbers in, numbers out); ``run_match`` does the I/O: frames are decoded
 once, PNGs are encoded in worker processes with a bounded number of frames in flight, and a re-run
 resumes an unfinished clip of the same raw log and options.
@@ -42,6 +49,9 @@ REPORT_FILE = "match_report.json"
 INTERPOLATIONS = ("linear", "none")
 #: Pose values are position (3) then orientation x y z w (4): the quaternion columns.
 POSE_QUATERNION_COLUMNS = slice(3, 7)
+#: Default image tolerance: half the camera's median frame period plus this (stamp jitter).
+IMAGE_TOLERANCE_MARGIN_MS = 5.0
+DEFAULT_KINEMATIC_MAX_GAP_MS = 50.0
 
 
 class MatchError(Exception):
@@ -55,6 +65,8 @@ class MatchOptions:
     interpolate: str = "linear"
     workers: int = max(1, (os.cpu_count() or 1))
     png_compression: int = 1
+    image_tolerance_ms: Optional[float] = None  # None: half each camera's frame period + margin
+    kinematic_max_gap_ms: float = DEFAULT_KINEMATIC_MAX_GAP_MS
 
     def check(self) -> None:
         if self.fps is not None and not (self.fps > 0 and math.isfinite(self.fps)):
@@ -65,10 +77,17 @@ class MatchOptions:
             raise MatchError(f"--interpolate must be one of {INTERPOLATIONS}, got {self.interpolate!r}")
         if self.workers < 1:
             raise MatchError(f"--workers must be at least 1, got {self.workers}")
+        for flag, value in (("--image-tolerance-ms", self.image_tolerance_ms),
+                            ("--kinematic-max-gap-ms", self.kinematic_max_gap_ms)):
+            if value is not None and not (value > 0 and math.isfinite(value)
+                                          and matching.ms_to_ns(value) <= schema.STAMP_WINDOW_NS):
+                raise MatchError(f"{flag} must be a positive number of at most "
+                                 f"{schema.STAMP_WINDOW_NS // 1_000_000} ms, got {value}")
 
     def identity(self) -> dict:
         """What must agree for a re-run to resume a clip (workers and compression may change)."""
-        return {"fps": self.fps, "k": self.k, "interpolate": self.interpolate}
+        return {"fps": self.fps, "k": self.k, "interpolate": self.interpolate,
+                "image_tolerance_ms": self.image_tolerance_ms, "kinematic_max_gap_ms": self.kinematic_max_gap_ms}
 
 
 # --- planning (pure) ---------------------------------------------------------------------------
@@ -106,31 +125,44 @@ class MatchPlan:
     grid_ns: np.ndarray  # the grid time that selected each frame
     left_frames: np.ndarray  # frame numbers in the left video, strictly increasing
     skipped_duplicates: int
+    image_tolerances_ns: Dict[str, int]  # camera (not left) -> the farthest a frame may be from the reference
+    skipped_without_camera: Dict[str, int]  # camera -> left frames skipped for want of one of its frames
 
     def __len__(self) -> int:
         return int(self.left_frames.shape[0])
 
 
-def _nearest_within(stamps_ns: np.ndarray, t_ns: int) -> Optional[int]:
+def _nearest_within(stamps_ns: np.ndarray, t_ns: int, limit_ns: int) -> Optional[int]:
     index = matching.closest_index(stamps_ns, t_ns)
-    return index if abs(int(stamps_ns[index]) - t_ns) <= schema.STAMP_WINDOW_NS else None
+    return index if abs(int(stamps_ns[index]) - t_ns) <= limit_ns else None
 
 
-def match_topic(stream: KinStream, t_ns: int, k: int, interpolate: str) -> Optional[TopicMatch]:
-    """The k closest samples of one topic and its value at t_ns (None: no sample close enough)."""
+def image_tolerance_ns(camera: CameraStream, options: MatchOptions) -> int:
+    """How far from the reference a frame of ``camera`` may be: the option, else half the camera's
+    median frame period + IMAGE_TOLERANCE_MARGIN_MS (within the clip's stamp window)."""
+    if options.image_tolerance_ms is not None:
+        return matching.ms_to_ns(options.image_tolerance_ms)
+    period_ns = matching.median_period_ns(camera.stamps_ns) or 0
+    return min(period_ns // 2 + matching.ms_to_ns(IMAGE_TOLERANCE_MARGIN_MS), schema.STAMP_WINDOW_NS)
+
+
+def match_topic(stream: KinStream, t_ns: int, k: int, interpolate: str,
+                max_gap_ns: int = matching.ms_to_ns(DEFAULT_KINEMATIC_MAX_GAP_MS)) -> Optional[TopicMatch]:
+    """The k closest samples of one topic and its value at t_ns; None when the samples around t_ns
+    are more than max_gap_ns apart (a pause: no value made up across it) or, without
+    interpolation, when the closest is more than half of it away."""
     stamps = stream.stamps_ns
-    nearest = _nearest_within(stamps, t_ns)
+    nearest = _nearest_within(stamps, t_ns, max_gap_ns if interpolate == "linear" else max_gap_ns // 2)
     if nearest is None:
         return None
     k_closest = tuple(int(stamps[i]) for i in matching.k_closest_indices(stamps, t_ns, k))
     if interpolate == "linear":
         quaternions = POSE_QUATERNION_COLUMNS if stream.log.message_type is KinMessageType.POSE else None
         result = matching.interpolate_columns(stamps, stream.log.values, t_ns, quaternions)
-        if result is not None and all(abs(int(stamps[i]) - t_ns) <= schema.STAMP_WINDOW_NS
-                                      for i in (result.i0, result.i1)):
+        if result is not None and int(stamps[result.i1]) - int(stamps[result.i0]) <= max_gap_ns:
             return TopicMatch(values=result.value, stamp_ns=int(stamps[nearest]), k_closest_ns=k_closest,
                               bracket_ns=(int(stamps[result.i0]), int(stamps[result.i1])))
-        return None  # no sample on one side within reach: no extrapolation
+        return None  # outside the stream (no extrapolation) or across a gap
     return TopicMatch(values=np.array(stream.log.values[nearest], dtype=float), stamp_ns=int(stamps[nearest]),
                       k_closest_ns=k_closest, bracket_ns=None)
 
@@ -159,8 +191,26 @@ def plan_match(recording: RawRecording, options: MatchOptions) -> MatchPlan:
     # A grid time that selects the same left frame as the one before adds nothing (and left stamps
     # must strictly increase in a clip).
     keep = np.concatenate([[True], np.diff(left_frames) > 0])
-    return MatchPlan(fps=fps, start_ns=window[0], end_ns=window[1], grid_points=len(grid), grid_ns=grid[keep],
-                     left_frames=left_frames[keep], skipped_duplicates=int(np.count_nonzero(~keep)))
+    grid, left_frames, duplicates = grid[keep], left_frames[keep], int(np.count_nonzero(~keep))
+    tolerances = {name: image_tolerance_ns(camera, options)
+                  for name, camera in recording.cameras.items() if name != "left"}
+    skipped = {}
+    for name, camera in recording.cameras.items():
+        if name == "left":
+            continue
+        references = left.stamps_ns[left_frames]
+        nearest = camera.stamps_ns[matching.closest_indices(camera.stamps_ns, references)]
+        has_frame = np.abs(nearest - references) <= tolerances[name]
+        skipped[name] = int(np.count_nonzero(~has_frame))
+        grid, left_frames = grid[has_frame], left_frames[has_frame]
+    if not len(left_frames):
+        raise MatchError("no left frame has a frame of every other camera within the image tolerance "
+                         f"({', '.join(f'{n} {t / 1e6:.1f} ms' for n, t in tolerances.items())}): nothing to "
+                         "match (see --image-tolerance-ms)")
+    return MatchPlan(fps=fps, start_ns=window[0], end_ns=window[1], grid_points=len(grid) + duplicates
+                     + sum(skipped.values()), grid_ns=grid, left_frames=left_frames,
+                     skipped_duplicates=duplicates, image_tolerances_ns=tolerances,
+                     skipped_without_camera=skipped)
 
 
 def plan_frame(recording: RawRecording, plan: MatchPlan, options: MatchOptions, index: int) -> FramePlan:
@@ -173,13 +223,14 @@ def plan_frame(recording: RawRecording, plan: MatchPlan, options: MatchOptions, 
     for name, camera in recording.cameras.items():
         if name == "left":
             continue
-        number = _nearest_within(camera.stamps_ns, reference_ns)
+        number = _nearest_within(camera.stamps_ns, reference_ns, plan.image_tolerances_ns[name])
         if number is not None:
             picked[name] = number
             picked_stamps[name] = int(camera.stamps_ns[number])
     topics = {}
     for stream in recording.kinematics:
-        result = match_topic(stream, reference_ns, options.k, options.interpolate)
+        result = match_topic(stream, reference_ns, options.k, options.interpolate,
+                             matching.ms_to_ns(options.kinematic_max_gap_ms))
         if result is not None:
             topics[(stream.arm, stream.clip_topic)] = result
     contact, contact_stamps = {}, {}
@@ -415,6 +466,10 @@ def run_match(raw_dir, data_root, options: MatchOptions,
     for stream_id in recording.empty_streams:
         log(f"warning: {stream_id} recorded nothing; it is absent from the clip")
     plan = plan_match(recording, options)
+    for name, count in plan.skipped_without_camera.items():
+        if count:
+            log(f"warning: {count} left frame(s) skipped: no {name} frame within "
+                f"{plan.image_tolerances_ns[name] / 1e6:.1f} ms")
     calibration_source = _calibration_source(recording)
     data_root = pathlib.Path(data_root)
     clip_dir = _find_resumable(data_root, raw_dir, options)
@@ -438,6 +493,7 @@ def run_match(raw_dir, data_root, options: MatchOptions,
     decoders = {name: _SequentialDecoder(camera) for name, camera in recording.cameras.items()
                 if camera.codec != "mjpeg"}
     latency = LatencyStatistics(recording)
+    absent = {stream.id: 0 for stream in recording.kinematics}
     in_flight_limit = 2 * options.workers  # bounded memory: at most this many frames' images queued
     completed = resumed_frames
     _WORKER["writer"] = writer
@@ -448,6 +504,9 @@ def run_match(raw_dir, data_root, options: MatchOptions,
         for index in range(len(plan)):
             frame = plan_frame(recording, plan, options, index)
             latency.add(frame)
+            for stream in recording.kinematics:
+                if (stream.arm, stream.clip_topic) not in frame.topics:
+                    absent[stream.id] += 1
             if index in done:
                 continue
             images = {}
@@ -469,12 +528,20 @@ def run_match(raw_dir, data_root, options: MatchOptions,
             completed += _collect([future])
             if progress:
                 progress(completed, len(plan))
+    for stream_id, count in absent.items():
+        if count:
+            log(f"warning: {stream_id} absent from {count} frame(s): no samples around the frame's stamp at "
+                f"most {options.kinematic_max_gap_ms:g} ms apart (a pause or the stream's ends)")
     elapsed_s = time.monotonic() - started
     recorded_s = (plan.end_ns - plan.start_ns) / 1e9
     report = {
         "raw_dir": str(raw_dir), "clip_dir": str(clip_dir), "options": options.identity(),
         "fps": plan.fps, "frames": len(plan), "grid_points": plan.grid_points,
         "skipped_duplicate_left_frames": plan.skipped_duplicates,
+        "skipped_without_camera_frame": plan.skipped_without_camera,
+        "image_tolerance_ms": {name: ns / 1e6 for name, ns in plan.image_tolerances_ns.items()},
+        "kinematic_max_gap_ms": options.kinematic_max_gap_ms,
+        "frames_without_stream": {name: count for name, count in absent.items() if count},
         "window": {"start_ns": plan.start_ns, "end_ns": plan.end_ns, "duration_s": recorded_s},
         "cut": recording.notes, "clean_stop": recording.clean_stop, "empty_streams": recording.empty_streams,
         "contact_sensors": sorted(recording.contacts), "calibration_from": calibration,

@@ -14,6 +14,10 @@ import numpy as np
 _SLERP_LINEAR_DOT = 0.9995
 
 
+def ms_to_ns(milliseconds: float) -> int:
+    return int(round(milliseconds * 1_000_000))
+
+
 def closest_index(stamps_ns: np.ndarray, t_ns: int) -> int:
     """Index of the sample closest in time to t_ns (the earlier one on a tie)."""
     if len(stamps_ns) == 0:

@@ -228,6 +228,77 @@ def test_a_log_mostly_out_of_order_is_refused(tmp_path):
         _run(raw, tmp_path)
 
 
+def _delay_timetable(raw, stem, from_frame, delay_ns):
+    """Stamps of the frames from ``from_frame`` on moved later: a gap in that camera's stream."""
+    path = raw / "meta" / f"{stem}_timetable.json"
+    table = _json(path)
+    for entry in table[from_frame:]:
+        entry["timestamp_ns"] += delay_ns
+    path.write_text(json.dumps(table))
+    return [entry["timestamp_ns"] for entry in table]
+
+
+def test_a_left_frame_without_a_side_frame_within_tolerance_is_skipped_and_counted(tmp_path):
+    raw = factory.make_raw_log(tmp_path)
+    _delay_timetable(raw, "side1", 5, 400_000_000)  # 15 Hz: 0.4 s without a frame
+    result, lines = _run(raw, tmp_path)
+    tolerance_ns = 1e9 / 15 / 2 + 5e6
+    assert result.report["image_tolerance_ms"]["side"] == pytest.approx(tolerance_ns / 1e6, abs=0.01)
+    clip = RawClip(result.clip_dir)
+    for index in clip.indices:
+        images = clip.time_syn(index)["images"]
+        assert abs(images["side"] - images["left"]) <= tolerance_ns, f"frame {index}"
+    skipped = result.report["skipped_without_camera_frame"]["side"]
+    assert skipped >= 8
+    assert any(line.startswith(f"warning: {skipped} left frame(s) skipped: no side frame") for line in lines)
+    assert len(clip) == result.report["grid_points"] - skipped - result.report["skipped_duplicate_left_frames"]
+    assert errors(validate_clip(result.clip_dir)) == []
+
+
+def test_a_left_frame_without_a_right_frame_is_skipped_and_counted(tmp_path):
+    raw = factory.make_raw_log(tmp_path)
+    _delay_timetable(raw, "right", 10, 200_000_000)  # 30 Hz: about 5 left frames have no right one
+    result, _ = _run(raw, tmp_path)
+    skipped = result.report["skipped_without_camera_frame"]["right"]
+    assert 4 <= skipped <= 7
+    clip = RawClip(result.clip_dir)
+    tolerance_ns = result.report["image_tolerance_ms"]["right"] * 1e6
+    for index in clip.indices:
+        images = clip.time_syn(index)["images"]
+        assert abs(images["right"] - images["left"]) <= tolerance_ns, f"frame {index}"
+    assert errors(validate_clip(result.clip_dir)) == []
+
+
+def test_kinematics_are_not_interpolated_across_a_pause(tmp_path):
+    raw = factory.make_raw_log(tmp_path)
+    path = raw / "kin" / "ECM_measured_cp.bin"
+    log = _rewrite_stamps(path, lambda stamps: stamps.__setitem__(slice(500, None), stamps[500:] + 300_000_000))
+    paused = (int(log.stamps_ns[499]), int(log.stamps_ns[500]) + 300_000_000)
+    result, lines = _run(raw, tmp_path, kinematic_max_gap_ms=20.0)
+    clip = RawClip(result.clip_dir)
+    inside = 0
+    for index in clip.indices:
+        time_syn = clip.time_syn(index)
+        left = time_syn["images"]["left"]
+        used = time_syn["raw"]["interpolation"].get("ECM", {}).get("measured_cp")
+        if paused[0] < left < paused[1]:
+            inside += 1
+            assert used is None and "measured_cp" not in time_syn["kinematics"].get("ECM", {}), f"frame {index}"
+        else:
+            assert used is not None, f"frame {index}"
+    assert inside >= 7 and result.report["frames_without_stream"]["ECM/measured_cp"] == inside
+    assert f"warning: ECM/measured_cp absent from {inside} frame(s): no samples around the frame's stamp at " \
+        "most 20 ms apart (a pause or the stream's ends)" in lines
+    assert errors(validate_clip(result.clip_dir)) == []
+
+
+@pytest.mark.parametrize("option", ["image_tolerance_ms", "kinematic_max_gap_ms"])
+def test_stream_limits_must_be_positive(tmp_path, option):
+    raw = factory.make_raw_log(tmp_path)
+    with pytest.raises(MatchError, match=option.replace("_", "-")):
+        _run(raw, tmp_path, **{option: 0.0})
+
+
 def test_mismatched_timetable_after_clean_stop_is_an_error(tmp_path):
     raw = factory.make_raw_log(tmp_path)
     (raw / "right.mjpeg").write_bytes((raw / "right.mjpeg").read_bytes() + b"\xff\xd8junk")

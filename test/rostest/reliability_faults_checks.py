@@ -297,7 +297,9 @@ class OnlineChecks:
 
     def test_bad_ecm_stamps_are_never_matched(self):
         """Every ECM stamp used is a grid stamp (never the jumped one), its values are that sample's,
-        and it is the nearest grid stamp (the frame the swapped pair was placed around aside)."""
+        and it is the nearest grid stamp, also for the frame the swapped pair was placed around (g
+        arrives after g + 10 ms, which is inside the window: the recorder waits for a sample past
+        reference + tolerance)."""
         regular = np.array(self.r.ecm.regular_ns, dtype=np.int64)
         regular_set = set(regular.tolist())
         self.assertEqual(len(self.r.ecm.fault_wall_s), 3, f"faults injected: {self.r.ecm.fault_wall_s}")
@@ -306,13 +308,9 @@ class OnlineChecks:
             left = frame["images"]["left"]
             for key, stamp in frame["kinematics"]["ECM"].items():
                 self.assertIn(stamp, regular_set, f"frame {index} ECM {key} uses a sample that was never on the grid")
-                if index != swapped:
-                    self.assertEqual(abs(stamp - left), abs(nearest(regular, left) - left), f"frame {index} ECM {key}")
-                else:
-                    # Known defect, racy so not asserted: the recorder decides as soon as a sample after
-                    # the reference arrives, so it may take g + 10 ms before g (sent after it) is in.
-                    # See docs/reliability.md.
-                    self.assertIn(stamp, (self.r.ecm.swap_ns, self.r.ecm.swap_ns + ECM_PERIOD_NS))
+                self.assertEqual(abs(stamp - left), abs(nearest(regular, left) - left), f"frame {index} ECM {key}")
+                if index == swapped:
+                    self.assertEqual(stamp, self.r.ecm.swap_ns, f"swapped frame {index} ECM {key}")
             values = self.clip.kinematics("ECM", index)["arm"]["measured_data"]["measured_js"]["position"]
             np.testing.assert_allclose(values, ecm_joints(frame["kinematics"]["ECM"]["measured_js"]), atol=1e-12)
 
@@ -321,15 +319,21 @@ class OnlineChecks:
         self.assertGreater(self.frames_between(jump_ns + 500_000_000, jump_ns + 2_000_000_000), 10,
                            "one sample stamped ahead stopped the recording of every packet")
 
-    @unittest.expectedFailure
     def test_duplicated_out_of_order_and_jumped_samples_are_counted(self):
-        """Known gap: the report has no count of such samples. Fix: NearestSyncPolicy counts, per
-        stream, samples whose stamp is <= the newest one already buffered (duplicate/out of order)
-        and samples stamped more than buffer_span after their arrival (clock jump), and the report
-        lists them under streams[] and drops."""
-        stream = next(s for s in self.r.online_report["streams"] if s["id"] == "ECM/measured_js")
-        self.assertGreaterEqual(stream.get("out_of_order", 0) + stream.get("duplicate_stamps", 0), 2, stream)
-        self.assertGreaterEqual(stream.get("stamp_jumps", 0), 1, stream)
+        """Counted per stream: the re-sent sample (duplicate_stamps), the sample of the swapped pair
+        sent second (out_of_order) and the one stamped 1.5 s ahead (stamp_jumps, more than
+        max_stamp_lead_ms ahead of its arrival); each exactly once on every ECM topic, and only there."""
+        report = self.r.online_report
+        for topic in ECM_TOPICS:
+            stream_id = f"ECM/{topic}"
+            stream = next(s for s in report["streams"] if s["id"] == stream_id)
+            self.assertEqual(stream["duplicate_stamps"], 1, stream)
+            self.assertEqual(stream["out_of_order"], 1, stream)
+            self.assertEqual(stream["stamp_jumps"], 1, stream)
+            self.assertEqual(report["drops"]["duplicate_stamps"][stream_id], 1)
+            self.assertEqual(report["drops"]["stamp_jumps"][stream_id], 1)
+            self.assertEqual(report["out_of_order_samples"][stream_id], 1)
+        self.assertEqual(set(report["drops"]["stamp_jumps"]), {f"ECM/{topic}" for topic in ECM_TOPICS})
 
 
 class OfflineChecks:
@@ -388,26 +392,25 @@ class OfflineChecks:
             if gap[0] < time_syn["images"]["left"] < gap[1]:
                 yield index, time_syn
 
-    @unittest.expectedFailure
     def test_no_stale_side_frame_in_the_camera_gap(self):
-        """Known gap: detached_match takes the closest side frame however far (up to 2.1 s). Fix: a
-        per-stream limit (e.g. 1.5 frame periods of that camera, or the online side_tolerance_ms)
-        beyond which the frame is left out (or the stream absent), counted in match_report.json."""
+        """detached_match takes a side frame only within its tolerance (half the 15 Hz period + 5 ms,
+        under SIDE_TOLERANCE_MS); a left frame without one is skipped (a clip's image folder holds
+        every frame, as online drops the packet), counted in match_report.json."""
         clip = self.cleaned_clip()
         table = rawlog.read_timetable(self.r.raw_dir / "meta" / "side1_timetable.json")
         gap = largest_gap(table.stamps_ns)
+        for index in clip.indices:
+            images = clip.time_syn(index)["images"]
+            self.assertLessEqual(abs(images["side"] - images["left"]), SIDE_TOLERANCE_MS * 1e6,
+                                 f"frame {index}: side image {(images['side'] - images['left']) / 1e6:.0f} ms away")
         inside = list(self.frames_in(clip, (gap[0] + 100_000_000, gap[1] - 100_000_000)))
-        self.assertTrue(inside, "no frame inside the side gap to check")
-        for index, time_syn in inside:
-            side = time_syn["images"].get("side")
-            self.assertTrue(side is None or abs(side - time_syn["images"]["left"]) <= SIDE_TOLERANCE_MS * 1e6,
-                            f"frame {index}: side image {(side - time_syn['images']['left']) / 1e6:.0f} ms away")
+        self.assertEqual(inside, [], "a frame inside the side gap")
+        report = json.loads((clip.path / "match_report.json").read_text())
+        self.assertGreater(report["skipped_without_camera_frame"]["side"], 10, report)
 
-    @unittest.expectedFailure
     def test_no_interpolation_across_the_arm_pause(self):
-        """Known gap: kinematics are interpolated between the samples around a 1 s pause (made-up
-        values). Fix: interpolate only when both neighbours lie within a limit of the reference
-        (e.g. 10 ms, the online tolerance); otherwise leave the topic out of the frame and count it."""
+        """Kinematics are interpolated only between samples at most kinematic_max_gap_ms (50 ms)
+        apart: across the 1 s pause the topic is absent from the frame, counted."""
         clip = self.cleaned_clip()
         psm2 = rawlog.read_kin_log(self.r.raw_dir / "kin" / "PSM2_measured_js.bin")
         gap = largest_gap(psm2.stamps_ns)
@@ -418,6 +421,8 @@ class OfflineChecks:
             if used:
                 span_ns = stamp_ns(used["after_stamp"]) - stamp_ns(used["before_stamp"])
                 self.assertLess(span_ns, 20_000_000, f"frame {index}: PSM2 interpolated over {span_ns / 1e6:.0f} ms")
+        report = json.loads((clip.path / "match_report.json").read_text())
+        self.assertGreaterEqual(report["frames_without_stream"].get("PSM2/measured_js", 0), len(inside), report)
 
 
 class RecordersUnderFaults(OnlineChecks, OfflineChecks, unittest.TestCase):

@@ -5,6 +5,7 @@ side_tolerance_ms: 20.0   # the side camera's own tolerance (30 Hz: frames 33 ms
 contact_max_age_ms: 500.0 # held contact state: the latest at or before the left stamp, if no older than this
 arrival_wait_ms: 500.0    # a stream with no sample after the left stamp yet: wait this long past stamp + tolerance before deciding
 buffer_span: 1.0          # s of stamps kept per stream (1 kHz kinematics: ~1000 samples)
+max_stamp_lead_ms: 500.0  # a sample stamped further ahead of its arrival time is a clock jump: never used, counted
 queue_size: 16            # matched packets waiting for the writers; when full the oldest is dropped (counted)
 writer_threads: 4         # PNG/JSON writer threads
 png_compression: 1        # 0 (stored: fastest, 3x larger) .. 9 (smallest, slowest)

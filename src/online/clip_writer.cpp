@@ -158,6 +158,11 @@ bool ClipWriter::markFinished(std::string* error) {
   return true;
 }
 
+bool ClipWriter::markCutShort(const std::string& reason, std::string* error) {
+  return writeText(kInProgressMarker, "online_recorder stopped before the end: " + reason + "\n",
+                   error);
+}
+
 bool ClipWriter::writeJson(const std::string& relative_path, const nlohmann::json& value,
                            std::string* error) const {
   return writeText(relative_path, value.dump(2) + "\n", error);

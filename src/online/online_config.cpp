@@ -29,6 +29,7 @@ std::string validateOnlineConfig(const OnlineRecorderConfig& c) {
   }
   if (c.arrival_wait_ms < 0.0) return "~arrival_wait_ms must be >= 0";
   if (!(c.buffer_span_s > 0.0)) return "~buffer_span must be > 0 s";
+  if (!(c.max_stamp_lead_ms > 0.0)) return "~max_stamp_lead_ms must be > 0";
   // A reference may wait arrival_wait + tolerance; the samples around it must still be buffered.
   const double longest_wait_ms = c.arrival_wait_ms + std::max(c.tolerance_ms, c.side_tolerance_ms);
   if (c.buffer_span_s * 1000.0 <= longest_wait_ms) {
@@ -61,6 +62,7 @@ bool readOnlineConfig(const ros::NodeHandle& nh, OnlineRecorderConfig* config,
   nh.param<double>("contact_max_age_ms", c.contact_max_age_ms, c.contact_max_age_ms);
   nh.param<double>("arrival_wait_ms", c.arrival_wait_ms, c.arrival_wait_ms);
   nh.param<double>("buffer_span", c.buffer_span_s, c.buffer_span_s);
+  nh.param<double>("max_stamp_lead_ms", c.max_stamp_lead_ms, c.max_stamp_lead_ms);
   nh.param<int>("queue_size", c.queue_size, c.queue_size);
   nh.param<int>("writer_threads", c.writer_threads, c.writer_threads);
   nh.param<int>("png_compression", c.png_compression, c.png_compression);

@@ -83,7 +83,8 @@ bool OnlineRecorder::configure() {
     }
   }
   policy_ = std::make_unique<Policy>(options, recorder::secToNs(config_.buffer_span_s),
-                                     recorder::msToNs(config_.arrival_wait_ms));
+                                     recorder::msToNs(config_.arrival_wait_ms),
+                                     recorder::msToNs(config_.max_stamp_lead_ms));
   queue_ = std::make_unique<PacketQueue<Packet>>(static_cast<size_t>(config_.queue_size));
   // Write the effective defaults back so `rosparam get` shows what is used.
   private_nh_.setParam("tolerance_ms", config_.tolerance_ms);
@@ -118,6 +119,11 @@ bool OnlineRecorder::start() {
     ROS_INFO("online_recorder: copied %d hand-eye file(s) from %s", copied,
              config_.common.hand_eye_dir.c_str());
   }
+  // Configured calibration files win over camera_info (validated to have left.yaml/right.yaml).
+  if (!config_.common.calibration_dir.empty() && !copyConfiguredCalibration(&error)) {
+    ROS_FATAL("online_recorder: %s", error.c_str());
+    return false;
+  }
   recorder::SubscriberCallbacks callbacks;
   callbacks.on_kinematic = [this](const StreamSpec& s, recorder::KinematicSample&& k) {
     onSample(s, recorder::Sample(std::move(k)));
@@ -150,22 +156,47 @@ bool OnlineRecorder::start() {
 void OnlineRecorder::onSample(const StreamSpec& spec, recorder::Sample&& sample) {
   const int64_t stamp_ns = recorder::stampOf(sample);
   const int64_t receive_ns = recorder::receiveTimeOf(sample);
+  const size_t stream = static_cast<size_t>(spec.index);
   bool accepted = false;
+  SyncStreamStats before;
+  SyncStreamStats after;
   {
     std::lock_guard<std::mutex> lock(policy_mutex_);
     latest_receive_ns_ = std::max(latest_receive_ns_, receive_ns);
-    accepted = policy_->add(static_cast<size_t>(spec.index), stamp_ns, std::move(sample));
+    before = policy_->stats().streams[stream];
+    accepted = policy_->add(stream, stamp_ns, std::move(sample), receive_ns);
+    after = policy_->stats().streams[stream];
   }
-  if (!accepted && stamp_ns == 0) {
+  if (accepted) {
+    if (after.out_of_order > before.out_of_order) {
+      ROS_WARN_THROTTLE(5.0, "%s: sample arrived after a newer one (out of order; counted)",
+                        spec.topic.c_str());
+    }
+  } else if (stamp_ns == 0) {
     ROS_WARN_THROTTLE(5.0, "%s: message with header stamp 0 (invalid data) ignored",
                       spec.topic.c_str());
+  } else if (after.duplicate_stamps > before.duplicate_stamps) {
+    ROS_WARN_THROTTLE(5.0, "%s: sample with a stamp already received ignored (duplicate; counted)",
+                      spec.topic.c_str());
+  } else if (after.stamp_jumps > before.stamp_jumps) {
+    ROS_WARN_THROTTLE(5.0, "%s: sample stamped %.0f ms ahead of its arrival ignored (clock jump; "
+                      "counted; ~max_stamp_lead_ms %.0f)", spec.topic.c_str(),
+                      recorder::nsToMs(stamp_ns - receive_ns), config_.max_stamp_lead_ms);
   }
 }
 
 void OnlineRecorder::onCameraInfo(const StreamSpec& spec, const recorder::CameraCalibration& info) {
-  std::lock_guard<std::mutex> lock(calibration_mutex_);
-  camera_info_[spec.index] = info;
-  camera_info_[spec.index].camera_name = spec.id;
+  {
+    std::lock_guard<std::mutex> lock(calibration_mutex_);
+    camera_info_[spec.index] = info;
+    camera_info_[spec.index].camera_name = spec.id;
+  }
+  // Written as soon as it is known (and when it changes), not only at finalize: a clip cut short
+  // by a crash keeps its calibration.
+  std::string error;
+  if (config_.common.calibration_dir.empty() && !writeCalibrationFromCameraInfo(false, &error)) {
+    ROS_ERROR_THROTTLE(5.0, "online_recorder: %s", error.c_str());
+  }
 }
 
 void OnlineRecorder::syncLoop() {
@@ -247,7 +278,13 @@ void OnlineRecorder::writerLoop() {
     NonFiniteCounter non_finite;
     uint64_t bytes = 0;
     std::string error;
-    const bool ok = clip_->writeFrame(*packet, &encoder, &non_finite, &bytes, &error);
+    bool disk_full = false;
+    {
+      std::lock_guard<std::mutex> lock(results_mutex_);
+      disk_full = !disk_full_.empty();
+    }
+    // After a full disk nothing more is tried: the packets left are counted as not written.
+    const bool ok = !disk_full && clip_->writeFrame(*packet, &encoder, &non_finite, &bytes, &error);
     FrameStamps stamps;
     stamps.reference_ns = packet->reference_ns;
     stamps.stamps_ns.assign(packet->samples.size(), 0);
@@ -261,8 +298,15 @@ void OnlineRecorder::writerLoop() {
       written_[packet->seq] = std::move(stamps);
     } else {
       ++write_failures_;
-      ROS_ERROR_THROTTLE(2.0, "online_recorder: frame %llu not written: %s",
-                         static_cast<unsigned long long>(packet->seq), error.c_str());
+      if (disk_full) continue;
+      if (recorder::isDiskFullError(error) && disk_full_.empty()) {
+        disk_full_ = "disk full: " + error;
+        ROS_ERROR("online_recorder: %s: stopping the recording (the complete frames are kept)",
+                  disk_full_.c_str());
+      } else {
+        ROS_ERROR_THROTTLE(2.0, "online_recorder: frame %llu not written: %s",
+                           static_cast<unsigned long long>(packet->seq), error.c_str());
+      }
     }
   }
 }
@@ -292,6 +336,11 @@ void OnlineRecorder::printStatus(double elapsed_s) {
            static_cast<unsigned long long>(match_drops),
            static_cast<unsigned long long>(queue_->droppedCount()), worst_ms,
            worst_stream.empty() ? "" : " ", worst_stream.c_str());
+}
+
+std::string OnlineRecorder::failure() {
+  std::lock_guard<std::mutex> lock(results_mutex_);
+  return disk_full_;
 }
 
 void OnlineRecorder::logStatus() {
@@ -350,55 +399,65 @@ bool OnlineRecorder::finish(const std::string& reason) {
       frames.push_back(stamps);
     }
   }
+  // A full disk (possibly hit while draining, after another stop) cuts the clip short: its
+  // complete frames are finalized, the marker stays and the report says why.
+  const std::string disk_full = failure();
+  const bool cut_short = !disk_full.empty();
+  const std::string stop_reason =
+      cut_short && reason != disk_full ? disk_full + " (after " + reason + ")" : reason;
   std::string error;
   bool ok = clip_->finalize(complete, &error);
   if (!ok) ROS_ERROR("online_recorder: %s", error.c_str());
-  if (ok && !writeCalibration(&error)) {
+  if (ok && config_.common.calibration_dir.empty() && !writeCalibrationFromCameraInfo(true, &error)) {
     ROS_ERROR("online_recorder: %s", error.c_str());
     ok = false;
   }
-  if (ok && config_.hdf5) {
+  if (ok && config_.hdf5 && !cut_short) {
     ROS_INFO("online_recorder: writing the HDF5 copy of %zu frames", frames.size());
     if (!exportClipToHdf5(clip_->clipDir(), streams_, &error)) {
       ROS_ERROR("online_recorder: HDF5 copy not written: %s", error.c_str());
       ok = false;
     }
   }
-  const nlohmann::json report = buildReport(reason, cutoff_ns, frames);
+  const nlohmann::json report = buildReport(stop_reason, cut_short, cutoff_ns, frames);
   if (!clip_->writeJson(kReportFile, report, &error)) {
     ROS_ERROR("online_recorder: %s", error.c_str());
     ok = false;
   }
-  if (ok && !clip_->markFinished(&error)) {
+  if (cut_short) {
+    if (!clip_->markCutShort(disk_full, &error)) ROS_ERROR("online_recorder: %s", error.c_str());
+  } else if (ok && !clip_->markFinished(&error)) {
     ROS_ERROR("online_recorder: %s", error.c_str());
     ok = false;
   }
   const auto& all = report["latency_ms"]["all_topics"];
   ROS_INFO("online_recorder: %s: %zu frames, %.2f +- %.2f Hz, latency %.2f +- %.2f ms "
            "(median %.2f, p99 %.2f, max %.2f); report: %s/%s",
-           ok ? "clip finished" : "clip NOT finalized", frames.size(),
+           cut_short ? "clip CUT SHORT (disk full; marked unfinished)"
+                     : ok ? "clip finished" : "clip NOT finalized",
+           frames.size(),
            report["rate_hz"]["mean"].get<double>(), report["rate_hz"]["std"].get<double>(),
            all["mean"].get<double>(), all["std"].get<double>(), all["median"].get<double>(),
            all["p99"].get<double>(), all["max"].get<double>(), clip_->clipDir().c_str(), kReportFile);
-  return ok;
+  return ok && !cut_short;
 }
 
-bool OnlineRecorder::writeCalibration(std::string* error) {
+bool OnlineRecorder::copyConfiguredCalibration(std::string* error) {
   const fs::path calibration_dir = fs::path(clip_->clipDir()) / "camera_calibration";
-  if (!config_.common.calibration_dir.empty()) {
-    // Configured files win over camera_info (validated to have left.yaml/right.yaml).
-    for (const char* name : {"left.yaml", "right.yaml", "side.yaml", "stereo_calib_params.json"}) {
-      const fs::path from = fs::path(config_.common.calibration_dir) / name;
-      std::error_code ec;
-      if (!fs::exists(from, ec)) continue;
-      fs::copy_file(from, calibration_dir / name, fs::copy_options::overwrite_existing, ec);
-      if (ec) {
-        *error = "cannot copy " + from.string() + ": " + ec.message();
-        return false;
-      }
+  for (const char* name : {"left.yaml", "right.yaml", "side.yaml", "stereo_calib_params.json"}) {
+    const fs::path from = fs::path(config_.common.calibration_dir) / name;
+    std::error_code ec;
+    if (!fs::exists(from, ec)) continue;
+    fs::copy_file(from, calibration_dir / name, fs::copy_options::overwrite_existing, ec);
+    if (ec) {
+      *error = "cannot copy " + from.string() + ": " + ec.message();
+      return false;
     }
-    return true;
   }
+  return true;
+}
+
+bool OnlineRecorder::writeCalibrationFromCameraInfo(bool final, std::string* error) {
   std::lock_guard<std::mutex> lock(calibration_mutex_);
   const recorder::CameraCalibration* left = nullptr;
   const recorder::CameraCalibration* right = nullptr;
@@ -406,12 +465,13 @@ bool OnlineRecorder::writeCalibration(std::string* error) {
     if (!spec.camera_row || spec.camera_row->id == recorder::CameraId::kSide) continue;
     const auto info = camera_info_.find(spec.index);
     if (info == camera_info_.end()) {
+      if (!final) return true;  // not yet: written once every stereo camera_info has arrived
       *error = "no camera_info received on " + spec.info_topic + ": camera_calibration/" +
                spec.id + ".yaml not written (set ~calibration_dir to use calibration files)";
       return false;
     }
     const auto size = image_size_.find(spec.index);
-    if (size != image_size_.end() &&
+    if (final && size != image_size_.end() &&
         (size->second.width != info->second.width || size->second.height != info->second.height)) {
       ROS_WARN("online_recorder: %s images are %dx%d but its camera_info says %dx%d",
                spec.id.c_str(), size->second.width, size->second.height, info->second.width,
@@ -420,26 +480,31 @@ bool OnlineRecorder::writeCalibration(std::string* error) {
     (spec.camera_row->id == recorder::CameraId::kLeft ? left : right) = &info->second;
   }
   if (!left) return true;
-  if (!clip_->writeText("camera_calibration/left.yaml",
-                        recorder::cameraCalibrationYaml(*left, recorder::StereoExtrinsics{}), error)) {
-    return false;
+  std::vector<std::pair<std::string, std::string>> files = {
+      {"camera_calibration/left.yaml",
+       recorder::cameraCalibrationYaml(*left, recorder::StereoExtrinsics{})}};
+  if (right) {
+    files.emplace_back("camera_calibration/right.yaml",
+                       recorder::cameraCalibrationYaml(*right, recorder::stereoFromCameraInfo(*left, *right)));
+    const nlohmann::json stereo = recorder::stereoCalibParams(*left, *right);
+    if (stereo["baseline_m"].get<double>() > 0.0) {
+      files.emplace_back("camera_calibration/stereo_calib_params.json", stereo.dump(2) + "\n");
+    } else if (final) {
+      ROS_WARN("online_recorder: the right camera_info has no baseline (P[0][3] = 0): "
+               "stereo_calib_params.json not written");
+    }
   }
-  if (!right) return true;
-  if (!clip_->writeText("camera_calibration/right.yaml",
-                        recorder::cameraCalibrationYaml(*right, recorder::stereoFromCameraInfo(*left, *right)),
-                        error)) {
-    return false;
+  for (const auto& [path, text] : files) {
+    auto& written = calibration_written_[path];
+    if (written == text) continue;
+    if (!clip_->writeText(path, text, error)) return false;
+    written = text;
   }
-  const nlohmann::json stereo = recorder::stereoCalibParams(*left, *right);
-  if (stereo["baseline_m"].get<double>() > 0.0) {
-    return clip_->writeJson("camera_calibration/stereo_calib_params.json", stereo, error);
-  }
-  ROS_WARN("online_recorder: the right camera_info has no baseline (P[0][3] = 0): "
-           "stereo_calib_params.json not written");
   return true;
 }
 
-nlohmann::json OnlineRecorder::buildReport(const std::string& stop_reason, int64_t cutoff_ns,
+nlohmann::json OnlineRecorder::buildReport(const std::string& stop_reason, bool cut_short,
+                                           int64_t cutoff_ns,
                                            const std::vector<FrameStamps>& frames) const {
   using nlohmann::json;
   const OnlineRecorderConfig& c = config_;
@@ -460,6 +525,7 @@ nlohmann::json OnlineRecorder::buildReport(const std::string& stop_reason, int64
       {"contact_max_age_ms", c.contact_max_age_ms},
       {"arrival_wait_ms", c.arrival_wait_ms},
       {"buffer_span_s", c.buffer_span_s},
+      {"max_stamp_lead_ms", c.max_stamp_lead_ms},
       {"queue_size", c.queue_size},
       {"writer_threads", c.writer_threads},
       {"png_compression", c.png_compression},
@@ -479,6 +545,9 @@ nlohmann::json OnlineRecorder::buildReport(const std::string& stop_reason, int64
   json match_drops = json::object();
   json optional_absent = json::object();
   json zero_stamps = json::object();
+  json duplicate_stamps = json::object();
+  json out_of_order = json::object();
+  json stamp_jumps = json::object();
   for (const StreamSpec& spec : streams_) {
     const SyncStreamStats& st = stats.streams[spec.index];
     json misses = json::object();
@@ -489,12 +558,18 @@ nlohmann::json OnlineRecorder::buildReport(const std::string& stop_reason, int64
       (policy_->options(spec.index).required ? match_drops : optional_absent)[spec.id] = misses;
     }
     if (st.zero_stamps > 0) zero_stamps[spec.id] = st.zero_stamps;
+    if (st.duplicate_stamps > 0) duplicate_stamps[spec.id] = st.duplicate_stamps;
+    if (st.out_of_order > 0) out_of_order[spec.id] = st.out_of_order;
+    if (st.stamp_jumps > 0) stamp_jumps[spec.id] = st.stamp_jumps;
     streams.push_back({{"id", spec.id},
                        {"topic", spec.topic},
                        {"required", policy_->options(spec.index).required},
                        {"messages", subscribers_->messageCount(spec.index)},
                        {"rejected", subscribers_->rejectedCount(spec.index)},
                        {"zero_stamps", st.zero_stamps},
+                       {"duplicate_stamps", st.duplicate_stamps},
+                       {"out_of_order", st.out_of_order},
+                       {"stamp_jumps", st.stamp_jumps},
                        {"evicted_unused", st.evicted}});
   }
   std::vector<int64_t> reference_stamps;
@@ -511,6 +586,7 @@ nlohmann::json OnlineRecorder::buildReport(const std::string& stop_reason, int64
       {"cutoff_ns", cutoff_ns},
       {"wall_time_s", wall_s},
       {"stop_reason", stop_reason},
+      {"cut_short", cut_short},
       {"contact_sensors", c.common.streams.contact_arms},
       {"streams", streams},
       {"references_received", stats.references},
@@ -529,7 +605,10 @@ nlohmann::json OnlineRecorder::buildReport(const std::string& stop_reason, int64
         {"reference_after_cutoff", stats.after_cutoff},
         {"reference_before_stream_start", stats.before_start},
         {"reference_evicted", stats.streams[0].evicted},
-        {"zero_stamps", zero_stamps}}},
+        {"zero_stamps", zero_stamps},
+        {"duplicate_stamps", duplicate_stamps},
+        {"stamp_jumps", stamp_jumps}}},
+      {"out_of_order_samples", out_of_order},
       {"optional_absent", optional_absent},
       {"rate_hz", summaryJson(ratePerSecond(reference_stamps))},
       {"latency_ms", latencyReport(streams_, frames)},

@@ -1,10 +1,12 @@
 #include "surgsync/recorder/file_io.h"
 
+#include <fcntl.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <cerrno>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
 
 namespace fs = std::filesystem;
 
@@ -20,17 +22,31 @@ bool writeFileAtomic(const std::string& path, const void* data, size_t size, std
   const fs::path target(path);
   const std::string tmp =
       (target.parent_path() / ("." + target.filename().string() + ".tmp")).string();
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) {
-      *error = "cannot open " + tmp + ": " + std::strerror(errno);
-      return false;
+  // POSIX calls, not a stream: every error (a full disk included, which a buffered stream reports
+  // only when it is closed) comes back with its errno.
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) {
+    *error = "cannot open " + tmp + ": " + std::strerror(errno);
+    return false;
+  }
+  const char* next = static_cast<const char*>(data);
+  size_t left = size;
+  int write_errno = 0;
+  while (left > 0) {
+    const ssize_t n = ::write(fd, next, left);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      write_errno = n < 0 ? errno : EIO;
+      break;
     }
-    out.write(static_cast<const char*>(data), static_cast<std::streamsize>(size));
-    if (!out) {
-      *error = "cannot write " + tmp + ": " + std::strerror(errno);
-      return false;
-    }
+    next += n;
+    left -= static_cast<size_t>(n);
+  }
+  if (::close(fd) != 0 && write_errno == 0) write_errno = errno;
+  if (write_errno != 0) {
+    *error = "cannot write " + tmp + ": " + std::strerror(write_errno);
+    ::unlink(tmp.c_str());
+    return false;
   }
   std::error_code ec;
   fs::rename(tmp, path, ec);
@@ -39,6 +55,11 @@ bool writeFileAtomic(const std::string& path, const void* data, size_t size, std
     return false;
   }
   return true;
+}
+
+bool isDiskFullError(const std::string& error) {
+  return error.find(std::strerror(ENOSPC)) != std::string::npos ||
+         error.find(std::strerror(EDQUOT)) != std::string::npos;
 }
 
 std::string createNextIndexedDir(const std::string& parent, std::string* error) {

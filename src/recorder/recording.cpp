@@ -10,7 +10,11 @@ constexpr double kStatusPollS = 0.1;
 int runRecording(Recording& recording, StopControl& stop) {
   if (!recording.start()) return 1;
   stop.start(recording.durationS());
-  while (!stop.waitFor(kStatusPollS)) recording.logStatus();
+  while (!stop.waitFor(kStatusPollS)) {
+    recording.logStatus();
+    const std::string failure = recording.failure();
+    if (!failure.empty()) stop.request(failure);
+  }
   return recording.finish(stop.reason()) ? 0 : 1;
 }
 

@@ -25,16 +25,18 @@ Policy twoStreams(int64_t arrival_wait_ns = msToNs(5)) {
 
 }  // namespace
 
-// ref:    ..........R...
-// a:      .....a......b.      a at -5 ms, b at +3 ms: b is closer, but only known once it arrives
-// output: nothing until b arrives, then R with b
+// ref:    ..........R..........|      | = R + tolerance: the end of the matching window
+// a:      .....a......b..........c    a at -5 ms, b at +3 ms, c at +11 ms
+// output: nothing until a sample past the window (c) arrives, then R with b (the closest)
 TEST(NearestSyncPolicy, ClosestSampleAcrossTheBoundary) {
   Policy policy = twoStreams();
   policy.add(1, at(95), 1);
   policy.add(0, at(100), 0);
   EXPECT_TRUE(policy.process(at(101)).empty());  // no sample after R yet, deadline not passed
   policy.add(1, at(103), 2);
-  auto matches = policy.process(at(104));
+  EXPECT_TRUE(policy.process(at(104)).empty());  // b is inside the window: a closer one may come
+  policy.add(1, at(111), 3);
+  auto matches = policy.process(at(111));
   ASSERT_EQ(matches.size(), 1u);
   EXPECT_EQ(matches[0].reference_ns, at(100));
   ASSERT_TRUE(matches[0].samples[1]);
@@ -110,9 +112,10 @@ TEST(NearestSyncPolicy, OutOfOrderArrival) {
   policy.add(1, at(98), 1);
   policy.add(0, at(100), 0);
   policy.add(1, at(101), 2);
-  auto matches = policy.process(at(101));
+  auto matches = policy.process(at(115));  // 103 is inside the window: decided at the deadline
   ASSERT_EQ(matches.size(), 1u);
   EXPECT_EQ(matches[0].samples[1]->payload, 2);
+  EXPECT_EQ(policy.stats().streams[1].out_of_order, 2u);  // 98 and 101 came after 103
 }
 
 // ref:    ....R1....R2          R0 arrives after R2 was decided: discarded, counted
@@ -134,7 +137,7 @@ TEST(NearestSyncPolicy, TieGoesToTheEarlierSample) {
   policy.add(1, at(95), 1);
   policy.add(1, at(105), 2);
   policy.add(0, at(100), 0);
-  auto matches = policy.process(at(105));
+  auto matches = policy.process(at(115));
   ASSERT_EQ(matches.size(), 1u);
   EXPECT_EQ(matches[0].samples[1]->payload, 1);
 }
@@ -233,7 +236,8 @@ TEST(NearestSyncPolicy, ReferencesBeforeAStreamStartedAreNotMatched) {
   policy.add(1, at(102), 1);
   policy.add(0, at(110), 0);
   policy.add(1, at(112), 2);
-  auto matches = policy.process(at(112));
+  policy.add(1, at(121), 3);  // past R2's window
+  auto matches = policy.process(at(121));
   ASSERT_EQ(matches.size(), 1u);
   EXPECT_EQ(matches[0].reference_ns, at(110));
   EXPECT_EQ(matches[0].samples[1]->payload, 2);
@@ -253,8 +257,81 @@ TEST(NearestSyncPolicy, CutoffDiscardsLaterReferencesButStillDecidesEarlierOnes)
   EXPECT_EQ(policy.stats().after_cutoff, 2u);
   EXPECT_EQ(policy.pendingBeforeCutoff(), 1u);
   policy.add(1, at(101), 2);
-  auto matches = policy.process(at(101));
+  policy.add(1, at(111), 3);
+  auto matches = policy.process(at(111));
   ASSERT_EQ(matches.size(), 1u);
   EXPECT_EQ(matches[0].reference_ns, at(100));
   EXPECT_EQ(policy.pendingBeforeCutoff(), 0u);
+}
+
+// A pair sent swapped around R (a loaded controller; reliability_faults.test injects it).
+// One column = 1 ms from 90 ms; | = R + tolerance, the end of R's matching window.
+// ref:     ..........R.........|..........
+// a:       ........p..g......n.........n2.    g (+1 ms) is the nearest
+// arrival: p, R, n, g, n2   (g is sent after n)
+// output:  nothing while only n (inside the window) is after R; R with g once n2 is past the
+//          window. Deciding on the first sample after R would have taken n.
+TEST(NearestSyncPolicy, SwappedPairStillGivesTheNearestSample) {
+  Policy policy = twoStreams(msToNs(500));
+  policy.add(1, at(98), 1);    // p
+  policy.add(0, at(100), 0);   // R
+  policy.add(1, at(108), 3);   // n
+  EXPECT_TRUE(policy.process(at(108)).empty());
+  policy.add(1, at(101), 2);   // g, late
+  EXPECT_TRUE(policy.process(at(109)).empty());
+  policy.add(1, at(118), 4);   // n2
+  auto matches = policy.process(at(118));
+  ASSERT_EQ(matches.size(), 1u);
+  EXPECT_EQ(matches[0].samples[1]->payload, 2);
+  EXPECT_EQ(policy.stats().streams[1].out_of_order, 1u);
+}
+
+// One column = 1 ms from 90 ms; the second | is the deadline (window end + arrival wait 5 ms).
+// ref:     ..........R.........|....|.
+// a:       ........p......n...........    nothing past the window ever comes
+// output:  R with p (the nearer), decided at the deadline, not when n arrives
+TEST(NearestSyncPolicy, InsideTheWindowOnlyDecidesAtTheDeadline) {
+  Policy policy = twoStreams();
+  policy.add(1, at(98), 1);
+  policy.add(0, at(100), 0);
+  policy.add(1, at(105), 2);
+  EXPECT_TRUE(policy.process(at(114.999)).empty());
+  auto matches = policy.process(at(115));
+  ASSERT_EQ(matches.size(), 1u);
+  EXPECT_EQ(matches[0].samples[1]->payload, 1);
+}
+
+// arrival:  a@95, a@95 again (re-sent, other payload), R@100, a@105, a@111
+// output:   the first copy of 95 is kept (R takes it: tie with 105 goes to the earlier), the
+//           second is rejected and counted
+TEST(NearestSyncPolicy, DuplicateStampsAreCountedAndTheFirstCopyKept) {
+  Policy policy = twoStreams();
+  EXPECT_TRUE(policy.add(1, at(95), 1));
+  EXPECT_FALSE(policy.add(1, at(95), 9));
+  policy.add(0, at(100), 0);
+  policy.add(1, at(105), 2);
+  policy.add(1, at(111), 3);
+  EXPECT_FALSE(policy.add(1, at(105), 8));  // also a duplicate of an older buffered sample
+  auto matches = policy.process(at(111));
+  ASSERT_EQ(matches.size(), 1u);
+  EXPECT_EQ(matches[0].samples[1]->payload, 1);
+  EXPECT_EQ(policy.stats().streams[1].duplicate_stamps, 2u);
+  EXPECT_EQ(policy.stats().streams[1].out_of_order, 0u);
+}
+
+// Each sample arrives at its stamp except J, received at 106 ms but stamped 1606 ms (1.5 s ahead,
+// max stamp lead 500 ms): J is counted as a clock jump and never buffered (buffered, it would end
+// every wait for the next 1.5 s and push real samples out of the buffer); a sample 499 ms ahead
+// (a clock offset between machines) is accepted.
+TEST(NearestSyncPolicy, StampsFarAheadOfTheirArrivalAreClockJumps) {
+  Policy policy({{"left", true, StreamMode::kNearest, msToNs(10)},
+                 {"a", true, StreamMode::kNearest, msToNs(10)}},
+                msToNs(3000), msToNs(500), msToNs(500));
+  policy.add(1, at(95), 1, at(95));
+  policy.add(0, at(100), 0, at(100));
+  policy.add(1, at(105), 2, at(105));
+  EXPECT_FALSE(policy.add(1, at(1606), 7, at(106)));  // 1.5 s ahead of its arrival
+  EXPECT_TRUE(policy.add(1, at(107) + msToNs(499), 5, at(107)));  // within the lead: accepted
+  EXPECT_EQ(policy.stats().streams[1].stamp_jumps, 1u);
+  EXPECT_EQ(policy.buffered(1), 3u);
 }

@@ -2,10 +2,11 @@
 """Checks of reliability_resources.test: a full disk and a slow writer, both recorders.
 
 Full disk: each recorder gets its own 8 MB tmpfs as data root (640x480 PNG stereo fills it in about
-a second). What is on disk afterwards must be usable: the online clip validates and every frame in
-it reads back; detached_match recovers the raw log. Slow writer: 12 s with PNG level 9 on one
-writer thread (online) and the ffv1 codec (offline); the queues must drop (and count) instead of
-growing, and the peak resident memory stays below MEMORY_BOUND_MB.
+a second). What is on disk afterwards must be usable: the online clip (marked unfinished: it was cut
+short) has no other finding and every frame in it reads back; detached_match recovers the raw log.
+Slow writer: 12 s with PNG level 9 on one writer thread (online) and the ffv1 codec (offline); the
+queues must drop (and count) instead of growing, and the peak resident memory stays below
+MEMORY_BOUND_MB.
 """
 import argparse
 import json
@@ -23,7 +24,7 @@ from sensor_msgs.msg import Image
 
 from reliability_common import REPO, output_dirs, peak_rss_mb, start_recorder
 from surgsync import rawlog
-from surgsync.clip import RawClip, errors, validate_clip
+from surgsync.clip import RawClip, errors, schema, validate_clip
 
 ARGS = None
 TMPFS_SIZE = "8m"
@@ -141,24 +142,30 @@ class ResourceChecks(unittest.TestCase):
         clip = RawClip(self.r.full_online_clip)
         report = json.loads((clip.path / "recording_report.json").read_text())
         self.assertGreater(report["drops"]["write_failed"], 0, "the disk never filled: no fault injected")
-        self.assertEqual(errors(validate_clip(clip.path)), [])
+        self.assertEqual({issue.code for issue in errors(validate_clip(clip.path))}, {"E_IN_PROGRESS"})
         self.assertEqual(report["packets_written"], len(clip))
         for index in clip.indices:
             for camera in ("left", "right"):
                 self.assertIsNotNone(cv2.imread(str(clip.image_path(camera, index))), f"frame {index} {camera}")
         self.assertIn("No space left on device", self.r.full_logs["online"])
 
-    @unittest.expectedFailure
     def test_full_disk_stops_the_online_recorder_and_says_so(self):
-        """Known gap: on a full disk the recorder keeps going until stopped (every packet fails to
-        write and is counted in drops.write_failed), exits 0 and calls the clip finished. Fix: after
-        a write fails with ENOSPC, stop as if ~stop was called with stop_reason 'disk full: <path>',
-        exit non-zero, and record the cut in the report (e.g. "cut_short": "disk full")."""
+        """The first write failing with ENOSPC stops the recording by itself (well before its
+        duration), with 'disk full: <file>: No space left on device' as the stop reason in the log
+        and the report, exit 1, and the clip left marked unfinished (cut short)."""
         self.skip_without_tmpfs()
         rc, _ = self.r.full_outcome["online"]
+        log = self.r.full_logs["online"]
         report = json.loads((self.r.full_online_clip / "recording_report.json").read_text())
-        self.assertIn("disk full", report["stop_reason"])
-        self.assertNotEqual(rc, 0)
+        self.assertEqual(rc, 1, log[-2000:])
+        self.assertTrue(report["stop_reason"].startswith("disk full: "), report["stop_reason"])
+        self.assertIn("No space left on device", report["stop_reason"])
+        self.assertIn(str(self.r.full_roots["online"]), report["stop_reason"])
+        self.assertTrue(report["cut_short"])
+        self.assertIn("disk full: ", log)
+        self.assertLess(report["wall_time_s"], FULL_DISK_RECORD_S, "it recorded on until its duration")
+        marker = self.r.full_online_clip / schema.IN_PROGRESS_MARKER
+        self.assertTrue(marker.exists(), "a clip cut short by a full disk looks finished")
 
     def test_full_disk_raw_log_is_recovered_up_to_the_last_flush(self):
         self.skip_without_tmpfs()

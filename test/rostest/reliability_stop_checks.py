@@ -142,16 +142,16 @@ class StopChecks(unittest.TestCase):
             for camera in ("left", "right"):
                 image = cv2.imread(str(clip.image_path(camera, index)))
                 self.assertIsNotNone(image, f"frame {index} {camera}: not a whole PNG")
-        codes = {issue.code for issue in errors(validate_clip(clip_dir))} - {"E_CALIBRATION"}
+        codes = {issue.code for issue in errors(validate_clip(clip_dir))}
         self.assertLessEqual(codes, KILLED_CLIP_FINDINGS)
 
-    @unittest.expectedFailure
     def test_sigkill_leaves_the_calibration_in_the_online_clip(self):
-        """Known gap: camera_calibration/ is written from camera_info only when the clip is finalized,
-        so a killed clip has none. Fix (online_recorder): write left.yaml/right.yaml as soon as both
-        camera_info messages have arrived (writeFileAtomic), and again at finalize if they changed."""
+        """camera_calibration/ is written as soon as both camera_info messages have arrived, so a
+        killed clip has it (the validator finds no E_CALIBRATION)."""
         clip_dir = self.results["SIGKILL"]["online_dir"]
-        self.assertTrue((clip_dir / "camera_calibration" / "left.yaml").is_file())
+        for name in ("left.yaml", "right.yaml", "stereo_calib_params.json"):
+            self.assertTrue((clip_dir / "camera_calibration" / name).is_file(), name)
+        self.assertNotIn("E_CALIBRATION", {issue.code for issue in errors(validate_clip(clip_dir))})
 
     def test_detached_match_recovers_every_raw_log(self):
         for stop, outcome in self.results.items():

@@ -5,7 +5,7 @@
 // lost on the way (queue overflow, write error, stop) leave gaps; finalize() removes every file of
 // an incomplete frame and renumbers the complete ones 0..n-1 in seq order, so the finished clip has
 // contiguous indices in stamp order and no partial frame. `.recording_in_progress` marks a clip
-// that is being written (or was cut short by a crash) until finalize() succeeds.
+// that is being written (or was cut short by a crash or a full disk) until markFinished().
 #pragma once
 
 #include <cstdint>
@@ -48,6 +48,8 @@ class ClipWriter {
   bool finalize(const std::vector<uint64_t>& complete_seqs, std::string* error);
   // Removes the in-progress marker: the clip is finished.
   bool markFinished(std::string* error);
+  // Keeps the in-progress marker (the clip stays unfinished) and writes why into it.
+  bool markCutShort(const std::string& reason, std::string* error);
 
   // Clip-root relative output helpers (atomic).
   bool writeJson(const std::string& relative_path, const nlohmann::json& value,

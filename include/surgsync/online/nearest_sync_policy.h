@@ -2,16 +2,22 @@
 // run time). Stream 0 is the reference (the left image): every reference sample asks, for every
 // other stream, for the sample closest to it in header stamp.
 //
-//   nearest streams: look before and after the reference; the decision waits until a sample after
-//                    the reference has arrived, or until `now` has passed reference + tolerance +
-//                    arrival_wait (nothing closer can still come), whichever is first.
+//   nearest streams: look before and after the reference; the decision waits until a sample
+//                    stamped past reference + tolerance (outside the matching window) has
+//                    arrived, or until `now` has passed reference + tolerance + arrival_wait
+//                    (nothing closer can still come), whichever is first. Waiting past the window,
+//                    not just for any sample after the reference, lets a closer sample that
+//                    arrives out of order (after a later one) still win.
 //   held streams:    (contact) the latest sample stamped at or before the reference, if it is no
 //                    older than the stream's tolerance (its maximum age).
 //
 // A reference is admitted when every required stream has a sample within its tolerance; optional
 // streams that have none are absent from the packet. Rejections are counted per stream and cause.
-// Zero stamps (invalid dVRK data) are never buffered. References are decided in stamp order, so the
-// admitted packets come out in increasing reference stamp.
+// Bad stamps are counted per stream and never buffered: zero stamps (invalid dVRK data), a stamp
+// already buffered (a re-sent sample), and a stamp further ahead of its arrival time than
+// max_stamp_lead (a clock jump). A sample older than the newest of its stream is buffered in
+// order (it may be the nearest) and counted as out of order. References are decided in stamp
+// order, so the admitted packets come out in increasing reference stamp.
 #pragma once
 
 #include <algorithm>
@@ -51,6 +57,9 @@ struct SyncStreamOptions {
 struct SyncStreamStats {
   uint64_t added = 0;
   uint64_t zero_stamps = 0;                       // rejected on arrival
+  uint64_t duplicate_stamps = 0;                  // stamp already received: rejected on arrival
+  uint64_t out_of_order = 0;                      // older than the stream's newest: buffered
+  uint64_t stamp_jumps = 0;                       // too far ahead of arrival: rejected
   uint64_t evicted = 0;                           // pushed out by the time-span bound (on the
                                                   // reference stream: undecided references)
   uint64_t misses[kMissCauseCount] = {0, 0, 0};   // required: the reference was dropped
@@ -85,17 +94,23 @@ class NearestSyncPolicy {
   };
 
   // buffer_span_ns bounds each buffer by time (a 1 kHz stream needs about a second);
-  // arrival_wait_ns is how long past reference + tolerance a sample may still be in transit.
+  // arrival_wait_ns is how long past reference + tolerance a sample may still be in transit;
+  // max_stamp_lead_ns is how far a stamp may be ahead of its receive time (clock offset between
+  // machines) before the sample is a clock jump.
   NearestSyncPolicy(std::vector<SyncStreamOptions> streams, int64_t buffer_span_ns,
-                    int64_t arrival_wait_ns)
+                    int64_t arrival_wait_ns,
+                    int64_t max_stamp_lead_ns = std::numeric_limits<int64_t>::max())
       : options_(std::move(streams)),
         buffers_(options_.size()),
         first_stamp_ns_(options_.size(), 0),
+        newest_stamp_ns_(options_.size(), 0),
         buffer_span_ns_(buffer_span_ns),
-        arrival_wait_ns_(arrival_wait_ns) {
+        arrival_wait_ns_(arrival_wait_ns),
+        max_stamp_lead_ns_(max_stamp_lead_ns) {
     if (options_.size() < 1) throw std::invalid_argument("the policy needs a reference stream");
     if (buffer_span_ns <= 0) throw std::invalid_argument("buffer span must be > 0");
     if (arrival_wait_ns < 0) throw std::invalid_argument("arrival wait must be >= 0");
+    if (max_stamp_lead_ns <= 0) throw std::invalid_argument("max stamp lead must be > 0");
     for (const auto& o : options_) {
       if (o.tolerance_ns <= 0) {
         throw std::invalid_argument("tolerance of stream " + o.name + " must be > 0");
@@ -110,14 +125,29 @@ class NearestSyncPolicy {
   size_t buffered(size_t stream) const { return buffers_.at(stream).size(); }
   size_t pendingReferences() const { return buffers_[0].size(); }
 
-  // Adds one sample (any arrival order). Returns false when it is rejected: zero stamp, a
+  // Adds one sample (any arrival order) received at `receive_ns` (0: unknown, no clock-jump
+  // check). Returns false when it is rejected: zero stamp, duplicate stamp, clock jump, a
   // reference not newer than the last decided one, or a reference after the cut-off.
-  bool add(size_t stream, int64_t stamp_ns, Payload payload) {
+  bool add(size_t stream, int64_t stamp_ns, Payload payload, int64_t receive_ns = 0) {
     SyncStreamStats& st = stats_.streams.at(stream);
     if (stamp_ns == 0) {
       ++st.zero_stamps;
       return false;
     }
+    if (receive_ns != 0 && stamp_ns - receive_ns > max_stamp_lead_ns_) {
+      ++st.stamp_jumps;
+      return false;
+    }
+    std::deque<Entry>& buffer = buffers_[stream];
+    const auto at = std::upper_bound(buffer.begin(), buffer.end(), stamp_ns,
+                                     [](int64_t t, const Entry& e) { return t < e.stamp_ns; });
+    if (stamp_ns == newest_stamp_ns_[stream] ||
+        (at != buffer.begin() && (at - 1)->stamp_ns == stamp_ns)) {
+      ++st.duplicate_stamps;  // the first copy stays
+      return false;
+    }
+    if (stamp_ns < newest_stamp_ns_[stream]) ++st.out_of_order;
+    newest_stamp_ns_[stream] = std::max(newest_stamp_ns_[stream], stamp_ns);
     if (stream == 0) {
       if (decided_any_ && stamp_ns <= last_reference_ns_) {
         ++stats_.out_of_order_references;
@@ -133,15 +163,7 @@ class NearestSyncPolicy {
     if (first_stamp_ns_[stream] == 0 || stamp_ns < first_stamp_ns_[stream]) {
       first_stamp_ns_[stream] = stamp_ns;
     }
-    std::deque<Entry>& buffer = buffers_[stream];
-    Entry entry{stamp_ns, std::move(payload)};
-    if (buffer.empty() || buffer.back().stamp_ns <= stamp_ns) {
-      buffer.push_back(std::move(entry));
-    } else {  // out of order: keep the buffer sorted
-      auto at = std::upper_bound(buffer.begin(), buffer.end(), stamp_ns,
-                                 [](int64_t t, const Entry& e) { return t < e.stamp_ns; });
-      buffer.insert(at, std::move(entry));
-    }
+    buffer.insert(at, Entry{stamp_ns, std::move(payload)});  // sorted, whatever the arrival order
     enforceSpan(stream);
     return true;
   }
@@ -185,10 +207,14 @@ class NearestSyncPolicy {
                                         [](int64_t t, const Entry& e) { return t < e.stamp_ns; });
     const bool have_after = after != buffer.end();
     const bool have_before = after != buffer.begin();
-    const int64_t extra_ns = o.mode == StreamMode::kHeld ? 0 : o.tolerance_ns;
-    const bool deadline_passed = now_ns >= ref_ns + extra_ns + arrival_wait_ns_;
-    if (!have_after && !force && !deadline_passed) return c;  // kWait
-    if (o.mode == StreamMode::kHeld) {
+    const bool held = o.mode == StreamMode::kHeld;
+    // Held: any later sample ends the state sought. Nearest: a sample past the window (the buffer
+    // is sorted, so the newest one tells).
+    const int64_t window_end_ns = held ? ref_ns : ref_ns + o.tolerance_ns;
+    const bool seen_past_window = !buffer.empty() && buffer.back().stamp_ns > window_end_ns;
+    const bool deadline_passed = now_ns >= window_end_ns + arrival_wait_ns_;
+    if (!seen_past_window && !force && !deadline_passed) return c;  // kWait
+    if (held) {
       if (!have_before) {
         c.outcome = Outcome::kMiss;
         c.cause = have_after ? MissCause::kTooLate : MissCause::kMissing;
@@ -303,8 +329,10 @@ class NearestSyncPolicy {
   std::vector<SyncStreamOptions> options_;
   std::vector<std::deque<Entry>> buffers_;
   std::vector<int64_t> first_stamp_ns_;  // earliest stamp received per stream (0: none yet)
+  std::vector<int64_t> newest_stamp_ns_;  // newest stamp accepted per stream (0: none yet)
   int64_t buffer_span_ns_;
   int64_t arrival_wait_ns_;
+  int64_t max_stamp_lead_ns_;
   bool decided_any_ = false;
   int64_t cutoff_ns_ = std::numeric_limits<int64_t>::max();
   int64_t last_reference_ns_ = 0;

@@ -18,6 +18,7 @@ struct OnlineRecorderConfig {
   double contact_max_age_ms = 500.0;   // held contact state: oldest usable (heartbeat 10 Hz)
   double arrival_wait_ms = 500.0;      // how long past stamp + tolerance a sample may be in transit
   double buffer_span_s = 1.0;          // per-stream buffer bound, in stamp time
+  double max_stamp_lead_ms = 500.0;    // a stamp further ahead of its arrival is a clock jump
   int queue_size = 16;                 // packets waiting for the writers (1080p stereo: ~12 MB each)
   int writer_threads = 4;
   int png_compression = 1;             // 0 (stored) .. 9

@@ -47,8 +47,11 @@ class OnlineRecorder : public recorder::Recording {
   double durationS() const override { return config_.common.duration_s; }
   // One status line per ~status_period.
   void logStatus() override;
+  // "disk full: <error>" once a write failed for lack of space (the recording must stop).
+  std::string failure() override;
   // Finishes matching up to the cut-off, drains the queue, finalizes the clip and the report.
-  // False when the clip could not be finalized (it keeps its in-progress marker).
+  // False when the clip could not be finalized or was cut short by a full disk (it keeps its
+  // in-progress marker; the complete frames are kept).
   bool finish(const std::string& stop_reason) override;
 
  private:
@@ -60,8 +63,12 @@ class OnlineRecorder : public recorder::Recording {
   void emit(std::vector<Policy::Match>&& matches);
   void writerLoop();
   void printStatus(double elapsed_s);
-  bool writeCalibration(std::string* error);
-  nlohmann::json buildReport(const std::string& stop_reason, int64_t cutoff_ns,
+  bool copyConfiguredCalibration(std::string* error);
+  // camera_calibration/ from the latest camera_info: each file rewritten only when its content
+  // changed. Not `final`: nothing is written until both stereo camera_info have arrived (so a
+  // killed clip keeps its calibration); `final`: a missing camera_info is an error.
+  bool writeCalibrationFromCameraInfo(bool final, std::string* error);
+  nlohmann::json buildReport(const std::string& stop_reason, bool cut_short, int64_t cutoff_ns,
                              const std::vector<FrameStamps>& frames) const;
 
   ros::NodeHandle nh_;
@@ -87,6 +94,7 @@ class OnlineRecorder : public recorder::Recording {
   mutable std::mutex results_mutex_;
   std::map<uint64_t, FrameStamps> written_;  // seq -> stamps of each complete frame
   uint64_t write_failures_ = 0;
+  std::string disk_full_;  // the first out-of-space write error; later packets are not tried
   uint64_t bytes_written_ = 0;
   uint64_t non_finite_values_ = 0;
   double worst_latency_ms_ = 0.0;  // since the last status line
@@ -96,6 +104,7 @@ class OnlineRecorder : public recorder::Recording {
   mutable std::mutex calibration_mutex_;
   std::map<int, recorder::CameraCalibration> camera_info_;  // stream index -> latest
   std::map<int, cv::Size> image_size_;                      // stream index -> first frame size
+  std::map<std::string, std::string> calibration_written_;  // clip-relative path -> content
 
   int64_t started_ns_ = 0;
   std::chrono::steady_clock::time_point started_wall_;

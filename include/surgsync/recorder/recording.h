@@ -27,13 +27,17 @@ class Recording {
   virtual double durationS() const = 0;
   // Called about every 100 ms while recording; prints a status line when one is due.
   virtual void logStatus() = 0;
+  // Non-empty when the recording cannot go on (e.g. "disk full: <error>"): runRecording() then
+  // stops it with this as the stop reason. Polled with logStatus().
+  virtual std::string failure() { return std::string(); }
   // Stops the input, writes everything admitted, finalizes; false when the output could not be
   // finalized.
   virtual bool finish(const std::string& stop_reason) = 0;
 };
 
-// start, record until `stop` is requested, finish. Returns the exit code: 0, or 1 when the
-// recording did not start or was not finalized. Needs a running spinner.
+// start, record until `stop` is requested (or the recording reports a failure), finish. Returns
+// the exit code: 0, or 1 when the recording did not start, was not finalized or was cut short.
+// Needs a running spinner.
 int runRecording(Recording& recording, StopControl& stop);
 
 // A recorder's process: its own signals and `q` key, 2 spinner threads (image conversion and the

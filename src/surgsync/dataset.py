@@ -26,6 +26,7 @@ import numpy as np
 
 from .clip import RawClip, schema
 from .clip.errors import ClipError
+from .clip_order import frame_order_problems
 
 CAMERAS = ("left", "right", "side")
 
@@ -143,6 +144,8 @@ class ClipDataset:
             raise ClipError(f"{self.clip.path} has no images of {missing} (it has {streams})")
         self.fields = {arm: select_fields(arm, fields) for arm in self.arms}
         self.annotations = annotations
+        #: Index gaps and left stamps going back (the validator rejects such a clip): main() warns.
+        self.order_problems = frame_order_problems(self.clip)
         self.transform = transform
         self.indices = self.clip.indices
 
@@ -284,6 +287,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     split = lambda text: [s for s in text.split(",") if s] if text else None  # noqa: E731
     try:
         data = ClipDataset(args.clip, arms=split(args.arms), fields=split(args.fields), annotations=False)
+        for problem in data.order_problems:
+            print(f"dataset: warning: {data.clip.path}: {problem} (the validator rejects it)", file=sys.stderr)
         if args.export:
             print(f"wrote {data.export_kinematics(args.export)} ({len(data)} frames)")
         else:

@@ -24,6 +24,7 @@ import numpy as np
 from .clip import RawClip, schema
 from .clip.errors import ClipError
 from .clip.io import atomic_write_bytes, read_json
+from .clip_order import index_gap_problem, stamp_order_problem
 
 NS_PER_MS = 1_000_000
 #: The recorder's own report at the clip root (drops, queue overflows); optional.
@@ -75,6 +76,8 @@ class ClipStamps:
     #: Ground truth from the simulator's time code: topic -> (frame position, error_ns); empty otherwise.
     truth_error_ns: Dict[str, List[Tuple[int, int]]]
     report: Optional[Dict[str, Any]]
+    #: Index gaps and left stamps going back (surgsync.clip_order): warned about, not hidden.
+    order_problems: List[str] = dataclasses.field(default_factory=list)
 
 
 def _decoder() -> Optional[Callable[[np.ndarray], Optional[int]]]:
@@ -121,7 +124,8 @@ def read_clip_stamps(path, ground_truth: bool = True) -> ClipStamps:
         if (clip.path / name).is_file():
             report = read_json(clip.path / name)
             break
-    return ClipStamps(clip.variant.value, np.asarray(left, dtype=np.int64), offsets, truth, report)
+    problems = index_gap_problem(clip.indices) + stamp_order_problem(clip.indices, left)
+    return ClipStamps(clip.variant.value, np.asarray(left, dtype=np.int64), offsets, truth, report, problems)
 
 
 def latency_summary(offsets_ns: Sequence[int]) -> Dict[str, float]:
@@ -307,6 +311,9 @@ def build_report(target, out_dir=None, plots: bool = True,
             print(f"sync_report: {path} is still being recorded, left out", file=sys.stderr)
             continue
         stamps = read_clip_stamps(path, ground_truth=ground_truth)
+        for problem in stamps.order_problems:
+            print(f"sync_report: warning: {path}: {problem} (the validator rejects it; its latencies "
+                  "are reported as they are)", file=sys.stderr)
         clips_by_variant.setdefault(stamps.variant, []).append(stamps)
     if not clips_by_variant:
         raise ClipError(f"{target}: every clip is still being recorded")

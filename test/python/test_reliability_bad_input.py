@@ -236,13 +236,7 @@ def test_process_refuses_a_frame_missing_from_one_folder(clip):
     assert finished_stages(clip) == []
 
 
-# The YAML parser's own message spans several lines (problem, context, a caret under the column).
-YAML_MESSAGE_XFAIL = pytest.mark.xfail(strict=True, reason="a YAML parse error is printed over several lines; "
-                                       "fix: surgsync.process.config.load_config should report "
-                                       "yaml.MarkedYAMLError on one line (surgsync.clip.io.yaml_error_text)")
-
-
-@YAML_MESSAGE_XFAIL
+# The YAML parser's own message spans several lines (problem, context, a caret): it must be one.
 def test_process_refuses_a_malformed_config_file(clip, tmp_path):
     config = tmp_path / "bad.yaml"
     config.write_text("rectify:\n  alpha: [0.5\n")
@@ -287,35 +281,41 @@ def test_dataset_refuses_a_corrupt_kinematic_file(clip, capsys):
 
 # A clip the validator rejects (frame 2 missing everywhere, or stamps going back) must not be
 # processed, reported or loaded as if it were whole: each tool has to say what it found.
-TOLERANT_TOOLS_XFAIL = pytest.mark.xfail(strict=True, reason="process.py, sync_report.py and surgsync.dataset "
-                                         "accept a clip with an index gap or stamps going back without a word; "
-                                         "fix: check RawClip.indices == range(n) and increasing left stamps when "
-                                         "a clip is opened and print a warning (or refuse)")
 
 
-@TOLERANT_TOOLS_XFAIL
-@pytest.mark.parametrize("damage", [_remove_frame_everywhere, _stamp_goes_back], ids=["index_gap", "stamp_back"])
-def test_sync_report_warns_about_a_clip_the_validator_rejects(clip, capsys, damage):
+# damage -> what the one warning line says
+REJECTED_CLIPS = {"index_gap": (_remove_frame_everywhere, "frame indices are not contiguous from 0 (3 frames, "
+                                                          "missing [2])"),
+                  "stamp_back": (_stamp_goes_back, "left image stamps go backwards or repeat at frame 2")}
+
+
+def _warning_lines(text, tool, clip):
+    return [line for line in text.splitlines() if line.startswith(f"{tool}: warning: {clip}: ")]
+
+
+@pytest.mark.parametrize("case", sorted(REJECTED_CLIPS))
+def test_sync_report_warns_about_a_clip_the_validator_rejects(clip, capsys, case):
+    damage, message = REJECTED_CLIPS[case]
     damage(clip)
     status = sync_report.main([str(clip), "--no-plots", "--no-ground-truth"])
-    captured = capsys.readouterr()
-    assert status != 0 or "warning" in (captured.out + captured.err).lower()
+    warnings = _warning_lines(capsys.readouterr().err, "sync_report", clip)
+    assert status == 0 and len(warnings) == 1 and message in warnings[0], warnings
 
 
-@TOLERANT_TOOLS_XFAIL
-@pytest.mark.parametrize("damage", [_remove_frame_everywhere, _stamp_goes_back], ids=["index_gap", "stamp_back"])
-def test_dataset_warns_about_a_clip_the_validator_rejects(clip, capsys, damage):
+@pytest.mark.parametrize("case", sorted(REJECTED_CLIPS))
+def test_dataset_warns_about_a_clip_the_validator_rejects(clip, capsys, case):
+    damage, message = REJECTED_CLIPS[case]
     damage(clip)
     status = dataset.main([str(clip)])
-    captured = capsys.readouterr()
-    assert status != 0 or "warning" in (captured.out + captured.err).lower()
+    warnings = _warning_lines(capsys.readouterr().err, "dataset", clip)
+    assert status == 0 and len(warnings) == 1 and message in warnings[0], warnings
 
 
-@TOLERANT_TOOLS_XFAIL
 def test_process_warns_about_an_index_gap(clip):
     _remove_frame_everywhere(clip)
     status, lines = run_process(clip, "quality")
-    assert status != 0 or any("warning" in line.lower() or "not contiguous" in line for line in lines)
+    warnings = [line for line in lines if line.startswith(f"process: warning: {clip}: ")]
+    assert len(warnings) == 1 and REJECTED_CLIPS["index_gap"][1] in warnings[0], lines
 
 
 def test_sync_report_latency_reveals_a_stamp_jump(clip):

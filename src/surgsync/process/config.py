@@ -9,6 +9,7 @@ from typing import Any, Dict, Mapping, Optional
 
 import yaml
 
+from ..clip.io import yaml_error_text
 from .errors import ConfigError
 
 CONFIG_NAME = "process.yaml"
@@ -28,8 +29,10 @@ def default_config_path() -> pathlib.Path:
 def _load_yaml(path: pathlib.Path) -> Dict[str, Any]:
     try:
         doc = yaml.safe_load(pathlib.Path(path).read_text())
-    except (OSError, yaml.YAMLError) as err:
+    except OSError as err:
         raise ConfigError(f"cannot read config {path}: {err}") from err
+    except yaml.YAMLError as err:  # its own message spans several lines
+        raise ConfigError(f"config {path} is not valid YAML: {yaml_error_text(err)}") from err
     if doc is None:
         return {}
     if not isinstance(doc, dict):

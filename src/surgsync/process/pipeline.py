@@ -20,6 +20,7 @@ from tqdm import tqdm
 
 from ..clip import RawClip, schema
 from ..clip.errors import ClipError
+from ..clip_order import frame_order_problems
 from . import depth, flow, quality, rectify, reproject
 from .common import COMPLETE_MARKER, read_marker, stage_dir, write_marker
 from .config import load_config
@@ -104,6 +105,9 @@ def process_clip(clip_path, config: Dict[str, Any], stages: Sequence[str], force
                               "process it once the recorder has finished")
     if not clip.indices:
         raise StageInputError("has no frames (time_syn/ and image/left/ are empty)")
+    for problem in frame_order_problems(clip):
+        log.warning("warning: %s: %s (the validator rejects it; processed as it is)",
+                    clip.path, problem)
     outcomes = {}
     for name in stages_to_run(clip.path, stages):
         outcomes[name] = run_stage(clip, name, config, force=force, scheduler=scheduler)

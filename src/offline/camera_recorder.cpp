@@ -90,11 +90,24 @@ void CameraRecorder::push(recorder::ImageFrame frame) {
 
 void CameraRecorder::drop(FrameDropReason reason, int64_t stamp_ns) {
   uint64_t dropped_so_far;
+  bool list_failed;
   {
     std::lock_guard<std::mutex> lock(mutex_);
     dropped_so_far = ++stats_.frames_dropped;
+    list_failed = drop_list_failed_;
   }
-  dropped_.append({{"timestamp_ns", stamp_ns}, {"reason", frameDropReasonName(reason)}});
+  // Runs on callback threads too: a write error (disk full) must not escape; reported once.
+  if (!list_failed) {
+    try {
+      dropped_.append({{"timestamp_ns", stamp_ns}, {"reason", frameDropReasonName(reason)}});
+    } catch (const std::exception& error) {
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        drop_list_failed_ = true;
+      }
+      if (on_error_) on_error_(options_.camera, error.what());
+    }
+  }
   if (on_drop_) on_drop_(options_.camera, reason, stamp_ns, dropped_so_far);
 }
 

@@ -1,6 +1,7 @@
 #include "surgsync/offline/kinematic_stream_log.h"
 
 #include <limits>
+#include <stdexcept>
 #include <type_traits>
 #include <variant>
 
@@ -56,28 +57,35 @@ KinematicStreamLog::KinematicStreamLog(std::string path, std::string topic, KinM
                                        int64_t flush_period_ns)
     : path_(std::move(path)), topic_(std::move(topic)), type_(type), flush_period_ns_(flush_period_ns) {}
 
-RawKinematicsWriter& KinematicStreamLog::writerFor(const KinLogLayout& layout) {
-  if (!writer_) {
-    layout_ = layout;
-    writer_ = std::make_unique<RawKinematicsWriter>(path_, topic_, layout_, flush_period_ns_);
+RawKinematicsWriter* KinematicStreamLog::writerFor(const KinLogLayout& layout) {
+  if (!writer_ && create_error_.empty()) {
+    try {
+      writer_ = std::make_unique<RawKinematicsWriter>(path_, topic_, layout, flush_period_ns_);
+      layout_ = layout;
+    } catch (const std::runtime_error& error) {
+      create_error_ = error.what();
+    }
   }
-  return *writer_;
+  if (!writer_) ++samples_lost_;
+  return writer_.get();
 }
 
 bool KinematicStreamLog::append(const recorder::KinematicSample& sample, int64_t now_ns) {
   std::lock_guard<std::mutex> lock(mutex_);
-  RawKinematicsWriter& writer = writer_ ? *writer_ : writerFor(layoutOfFirstSample(type_, sample));
+  RawKinematicsWriter* writer = writer_ ? writer_.get() : writerFor(layoutOfFirstSample(type_, sample));
+  if (!writer) return true;
   const bool matches = kinematicRecordValues(sample, layout_, &values_);
   if (!matches) ++length_mismatches_;
-  writer.append(sample.stamp_ns, sample.receive_ns, values_, now_ns);
+  writer->append(sample.stamp_ns, sample.receive_ns, values_, now_ns);
   return matches;
 }
 
 bool KinematicStreamLog::append(const recorder::ContactSample& sample, int64_t now_ns) {
   std::lock_guard<std::mutex> lock(mutex_);
-  RawKinematicsWriter& writer = writer_ ? *writer_ : writerFor(kinLogLayoutFor(type_, 0));
+  RawKinematicsWriter* writer = writer_ ? writer_.get() : writerFor(kinLogLayoutFor(type_, 0));
+  if (!writer) return true;
   values_.assign(1, sample.in_contact ? 1.0 : 0.0);
-  writer.append(sample.stamp_ns, sample.receive_ns, values_, now_ns);
+  writer->append(sample.stamp_ns, sample.receive_ns, values_, now_ns);
   return type_ == KinMessageType::Contact;
 }
 
@@ -95,7 +103,11 @@ KinematicStreamStats KinematicStreamLog::stats() const {
   std::lock_guard<std::mutex> lock(mutex_);
   KinematicStreamStats stats;
   stats.length_mismatches = length_mismatches_;
+  stats.samples_lost = samples_lost_;
+  stats.write_error = create_error_;
   if (writer_) {
+    stats.samples_lost += writer_->recordsLost();
+    stats.write_error = writer_->writeError();
     stats.samples = writer_->recordCount();
     stats.bytes = writer_->bytesWritten();
     stats.first_stamp_ns = writer_->firstStampNs();

@@ -22,5 +22,10 @@ void writeAllOrThrow(int fd, const void* data, size_t size, const std::string& p
   }
 }
 
+std::string writeFailureStopReason(const std::string& error) {
+  const bool disk_full = error.find(std::strerror(ENOSPC)) != std::string::npos;
+  return (disk_full ? "disk full: " : "write failed: ") + error;
+}
+
 }  // namespace offline
 }  // namespace surgsync

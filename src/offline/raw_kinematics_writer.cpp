@@ -104,6 +104,10 @@ void RawKinematicsWriter::append(int64_t stamp_ns, int64_t receive_ns, const std
   }
   std::lock_guard<std::mutex> lock(mutex_);
   if (fd_ < 0) return;  // closed: late callbacks after stop are ignored
+  if (!write_error_.empty()) {
+    ++records_lost_;
+    return;
+  }
   if (buffer_.empty()) oldest_buffered_ns_ = now_ns;
   appendInt64(buffer_, stamp_ns);
   appendInt64(buffer_, receive_ns);
@@ -121,8 +125,20 @@ void RawKinematicsWriter::flush() {
 }
 
 void RawKinematicsWriter::flushLocked() {
-  if (fd_ < 0 || buffer_.empty()) return;
-  writeAllOrThrow(fd_, buffer_.data(), buffer_.size(), path_);
+  if (fd_ < 0 || buffer_.empty() || !write_error_.empty()) return;
+  try {
+    writeAllOrThrow(fd_, buffer_.data(), buffer_.size(), path_);
+    last_flushed_stamp_ns_ = last_stamp_ns_;
+  } catch (const std::runtime_error& error) {
+    // Part of the buffer may have reached the file: the reader cuts a partial last record.
+    write_error_ = error.what();
+    const uint64_t buffered = buffer_.size() / layout_.recordBytes();
+    records_lost_ += buffered;
+    record_count_ -= buffered;
+    bytes_written_ -= buffer_.size();
+    last_stamp_ns_ = last_flushed_stamp_ns_;
+    if (record_count_ == 0) first_stamp_ns_ = 0;
+  }
   buffer_.clear();
 }
 
@@ -143,6 +159,16 @@ uint64_t RawKinematicsWriter::recordCount() const {
 uint64_t RawKinematicsWriter::bytesWritten() const {
   std::lock_guard<std::mutex> lock(mutex_);
   return bytes_written_;
+}
+
+uint64_t RawKinematicsWriter::recordsLost() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return records_lost_;
+}
+
+std::string RawKinematicsWriter::writeError() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return write_error_;
 }
 
 int64_t RawKinematicsWriter::firstStampNs() const {

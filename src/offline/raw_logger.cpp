@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "surgsync/offline/json_lines_writer.h"
+#include "surgsync/offline/posix_file.h"
 #include "surgsync/recorder/calibration_io.h"
 #include "surgsync/recorder/conversions.h"
 #include "surgsync/recorder/file_io.h"
@@ -211,9 +212,10 @@ bool RawLogger::start() {
                                 recorder::nsToSec(stamp_ns), frameDropReasonName(reason),
                                 static_cast<unsigned long long>(dropped_so_far));
             },
-            [topic](const std::string&, const std::string& message) {
-              ROS_ERROR("%s: video encoder failed, the camera's further frames are dropped: %s", topic.c_str(),
+            [this, topic](const std::string&, const std::string& message) {
+              ROS_ERROR("%s: write failed, the camera's further frames are dropped: %s", topic.c_str(),
                         message.c_str());
+              noteWriteFailure(message);
             });
       } else {
         kinematic_logs_[spec.index] = std::make_unique<KinematicStreamLog>(
@@ -382,6 +384,31 @@ void RawLogger::writeEndFiles() {
   writeJson(metaPath("end_times.json"), ends);
 }
 
+void RawLogger::noteWriteFailure(const std::string& error) {
+  std::lock_guard<std::mutex> lock(failure_mutex_);
+  if (write_failure_.empty()) write_failure_ = error;
+}
+
+std::string RawLogger::firstWriteFailure() {
+  for (const auto& entry : kinematic_logs_) {
+    const std::string error = entry.second->stats().write_error;
+    if (!error.empty()) noteWriteFailure(error);
+  }
+  std::lock_guard<std::mutex> lock(failure_mutex_);
+  return write_failure_;
+}
+
+std::string RawLogger::failure() {
+  const std::string error = firstWriteFailure();
+  if (error.empty()) return error;
+  const std::string reason = writeFailureStopReason(error);
+  if (!failure_reported_) {
+    failure_reported_ = true;
+    ROS_ERROR("%s: stopping the recording (what was flushed stays readable by detached_match)", reason.c_str());
+  }
+  return reason;
+}
+
 void RawLogger::logStatus() {
   if (options_.status_period_s <= 0.0) return;
   const int64_t now_ns = wallNowNs();
@@ -433,6 +460,7 @@ nlohmann::json RawLogger::buildReport(const std::string& reason) const {
                          {"bytes", stats.bytes},
                          {"rate_hz", rateHz(stats.samples, stats.first_stamp_ns, stats.last_stamp_ns)},
                          {"length_mismatches", stats.length_mismatches},
+                         {"samples_lost", stats.samples_lost},
                          {"messages_rejected", subscribers_ ? subscribers_->rejectedCount(spec.index) : 0}};
     }
   }
@@ -451,7 +479,7 @@ nlohmann::json RawLogger::buildReport(const std::string& reason) const {
 
 bool RawLogger::finish(const std::string& stop_reason) {
   stop(stop_reason);
-  return true;
+  return firstWriteFailure().empty();
 }
 
 nlohmann::json RawLogger::stop(const std::string& reason) {
@@ -459,17 +487,30 @@ nlohmann::json RawLogger::stop(const std::string& reason) {
   stopped_ = true;
   if (subscribers_) subscribers_->shutdown();
   flush_timer_.stop();
-  for (auto& entry : camera_recorders_) entry.second->stop();
+  for (auto& entry : camera_recorders_) {
+    try {
+      entry.second->stop();
+    } catch (const std::exception& error) {  // the timetable's final form could not be written
+      ROS_ERROR("%s", error.what());
+      noteWriteFailure(error.what());
+    }
+  }
   for (auto& entry : kinematic_logs_) entry.second->close();
   writeCameraInfoFiles();
   writeCalibrationFolder();
-  writeEndFiles();
-  const nlohmann::json report = buildReport(reason);
+  // A recording cut short by a write error says so: the stop reason names it, and no end_times.json
+  // is written, so that detached_match treats the log as cut (as after a crash).
+  const std::string failure = firstWriteFailure();
+  const std::string effective_reason = failure.empty() ? reason : writeFailureStopReason(failure);
+  if (failure.empty()) writeEndFiles();
+  nlohmann::json report = buildReport(effective_reason);
+  report["cut_short"] = !failure.empty();
+  if (!failure.empty()) report["stop_requested_as"] = reason;
   writeJson(metaPath("recording_report.json"), report);
 
   std::ostringstream text;
   text << std::fixed << std::setprecision(2);
-  text << "raw logger stopped (" << reason << ") after " << report["wall_time_s"].get<double>() << " s: "
+  text << "raw logger stopped (" << effective_reason << ") after " << report["wall_time_s"].get<double>() << " s: "
        << raw_dir_ << "\n";
   for (const auto& camera : report["cameras"].items()) {
     const auto& c = camera.value();

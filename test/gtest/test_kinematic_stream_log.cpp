@@ -87,3 +87,18 @@ TEST(KinematicStreamLog, ContactStateIsOneOrZero) {
   log.close();
   EXPECT_EQ(log.stats().samples, 2u);
 }
+
+TEST(KinematicStreamLog, AFileThatCannotBeCreatedIsLatchedNotThrown) {
+  KinematicStreamLog log("/nonexistent-dir/contact.bin", "/PSM1/contact", KinMessageType::Contact, 100000000);
+  ContactSample sample;
+  sample.stamp_ns = 10;
+  sample.in_contact = true;
+  EXPECT_NO_THROW(log.append(sample, 0));
+  EXPECT_NO_THROW(log.append(sample, 1));
+  EXPECT_NO_THROW(log.flush());
+  EXPECT_NO_THROW(log.close());
+  const KinematicStreamStats stats = log.stats();
+  EXPECT_NE(stats.write_error.find("/nonexistent-dir/contact.bin"), std::string::npos) << stats.write_error;
+  EXPECT_EQ(stats.samples_lost, 2u);
+  EXPECT_EQ(stats.samples, 0u);
+}

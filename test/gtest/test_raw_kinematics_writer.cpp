@@ -2,8 +2,12 @@
 // reader reads this writer's output in test/python/test_rawlog_cpp_roundtrip.py.
 #include <gtest/gtest.h>
 
+#include <sys/resource.h>
 #include <sys/stat.h>
 #include <unistd.h>
+
+#include <cerrno>
+#include <csignal>
 
 #include <cmath>
 #include <cstdlib>
@@ -14,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "surgsync/offline/posix_file.h"
 #include "surgsync/offline/raw_kinematics_writer.h"
 
 using surgsync::offline::KinMessageType;
@@ -125,6 +130,43 @@ TEST(RawKinematicsWriter, UnwritablePathThrowsNamingIt) {
   } catch (const std::runtime_error& error) {
     EXPECT_NE(std::string(error.what()).find("/nonexistent-dir/x.bin"), std::string::npos);
   }
+}
+
+// A write error (here the file size limit, standing in for a full disk) must not throw out of the
+// callback or timer thread: it is latched, what was flushed stays, later records are counted lost.
+TEST(RawKinematicsWriter, WriteErrorIsLatchedNotThrownAndFlushedRecordsStay) {
+  const std::string path = tempPath("full.bin");
+  RawKinematicsWriter writer(path, "/PSM1/contact", kinLogLayoutFor(KinMessageType::Contact, 0), kFlushPeriodNs);
+  const off_t header_size = fileSize(path);
+  writer.append(1, 1, {1.0}, 0);
+  writer.append(2, 2, {0.0}, 0);
+  writer.flush();
+  struct rlimit saved;
+  ASSERT_EQ(::getrlimit(RLIMIT_FSIZE, &saved), 0);
+  struct rlimit limited = saved;
+  limited.rlim_cur = static_cast<rlim_t>(header_size + 2 * 24);
+  auto* previous_handler = std::signal(SIGXFSZ, SIG_IGN);  // write() then fails with EFBIG
+  ASSERT_EQ(::setrlimit(RLIMIT_FSIZE, &limited), 0);
+  EXPECT_NO_THROW(writer.append(3, 3, {1.0}, 0));
+  EXPECT_NO_THROW(writer.append(4, 4, {1.0}, kFlushPeriodNs));  // flushes: fails
+  EXPECT_NO_THROW(writer.append(5, 5, {0.0}, kFlushPeriodNs));
+  EXPECT_NO_THROW(writer.flush());
+  EXPECT_NO_THROW(writer.close());
+  ::setrlimit(RLIMIT_FSIZE, &saved);
+  std::signal(SIGXFSZ, previous_handler);
+  EXPECT_NE(writer.writeError().find("cannot write " + path), std::string::npos) << writer.writeError();
+  EXPECT_EQ(fileSize(path), header_size + 2 * 24);
+  EXPECT_EQ(writer.recordCount(), 2u);
+  EXPECT_EQ(writer.recordsLost(), 3u);
+  EXPECT_EQ(writer.lastStampNs(), 2);
+  EXPECT_EQ(writer.bytesWritten(), static_cast<uint64_t>(header_size + 2 * 24));
+}
+
+TEST(WriteFailureStopReason, NamesAFullDiskAsSuch) {
+  const std::string full = std::string("cannot write /d/x.bin: ") + std::strerror(ENOSPC);
+  EXPECT_EQ(surgsync::offline::writeFailureStopReason(full), "disk full: " + full);
+  EXPECT_EQ(surgsync::offline::writeFailureStopReason("cannot write /d/x.bin: Input/output error"),
+            "write failed: cannot write /d/x.bin: Input/output error");
 }
 
 // The fixture for the Python reader (test_rawlog_cpp_roundtrip.py): values it recomputes.

@@ -177,17 +177,16 @@ class ResourceChecks(unittest.TestCase):
         for index in clip.indices:
             self.assertIsNotNone(cv2.imread(str(clip.image_path("left", index))), f"frame {index}")
 
-    @unittest.expectedFailure
     def test_full_disk_stops_the_raw_logger_with_a_clear_error(self):
-        """Known defect: a write error of a kinematic log throws std::runtime_error out of a thread,
-        so the logger aborts ('terminate called', exit 134) and writes no end_times/report. Fix in
-        src/offline: catch write errors like the video encoder does, stop the recording with
-        stop_reason 'disk full: <path>: No space left on device', finalize what fits, exit 1."""
+        """A write error (kinematic log or video) is latched, not thrown out of a thread: the logger
+        stops by itself with stop reason 'disk full: <path>: No space left on device', finalizes what
+        fits and exits 1; detached_match says the log was cut short."""
         self.skip_without_tmpfs()
         rc, _ = self.r.full_outcome["offline"]
         log = self.r.full_logs["offline"]
         self.assertNotIn("terminate called", log)
         self.assertEqual(rc, 1, log[-2000:])
+        self.assertRegex(log, r"disk full: cannot (write|create) \S+: No space left on device: stopping the recording")
 
     def test_slow_online_writer_drops_and_counts_with_bounded_memory(self):
         rc, peak_mb = self.r.slow_outcome["online"]

@@ -94,6 +94,7 @@ class CameraRecorder {
   std::deque<recorder::ImageFrame> queue_;
   bool stopping_ = false;
   bool encoder_failed_ = false;
+  bool drop_list_failed_ = false;  // <camera>_dropped.json could not be written (disk full): not retried
   CameraRecorderStats stats_;
   std::vector<int64_t> written_stamps_ns_;  // 8 bytes a frame: 1.7 MB per hour at 60 Hz
   std::thread worker_;

@@ -27,6 +27,8 @@ struct KinematicStreamStats {
   uint64_t samples = 0;
   uint64_t bytes = 0;
   uint64_t length_mismatches = 0;
+  uint64_t samples_lost = 0;  // not logged after a write error (disk full)
+  std::string write_error;    // the first write error, empty while none
   int64_t first_stamp_ns = 0;
   int64_t last_stamp_ns = 0;
 };
@@ -36,7 +38,8 @@ class KinematicStreamLog {
   KinematicStreamLog(std::string path, std::string topic, KinMessageType type, int64_t flush_period_ns);
 
   // Thread-safe. Returns false when the sample's lengths did not match the log's layout (the
-  // caller warns, throttled); the record is written either way.
+  // caller warns, throttled); the record is written either way. Never throws on a write error
+  // (creating the file included): it is latched in stats().write_error, later samples are lost.
   bool append(const recorder::KinematicSample& sample, int64_t now_ns);
   bool append(const recorder::ContactSample& sample, int64_t now_ns);
   void flush();
@@ -45,7 +48,8 @@ class KinematicStreamLog {
   const std::string& path() const { return path_; }
 
  private:
-  RawKinematicsWriter& writerFor(const KinLogLayout& layout);
+  // The writer, created at the first call; null once creating it failed (error latched).
+  RawKinematicsWriter* writerFor(const KinLogLayout& layout);
 
   std::string path_;
   std::string topic_;
@@ -56,6 +60,8 @@ class KinematicStreamLog {
   KinLogLayout layout_{KinMessageType::Contact, {}};  // valid once writer_ exists
   std::vector<double> values_;
   uint64_t length_mismatches_ = 0;
+  std::string create_error_;  // creating the file failed (disk full at the first sample)
+  uint64_t samples_lost_ = 0;  // samples that found no writer
 };
 
 }  // namespace offline

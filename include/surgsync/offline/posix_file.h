@@ -11,5 +11,9 @@ namespace offline {
 // Throws std::runtime_error naming `path` on failure; retries on EINTR and short writes.
 void writeAllOrThrow(int fd, const void* data, size_t size, const std::string& path);
 
+// The stop reason of a recording cut short by a write error: "disk full: <error>" when the error
+// is ENOSPC's (its strerror text), else "write failed: <error>".
+std::string writeFailureStopReason(const std::string& error);
+
 }  // namespace offline
 }  // namespace surgsync

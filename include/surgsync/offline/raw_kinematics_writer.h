@@ -1,6 +1,8 @@
 // Binary kinematic log writer: one file per topic, fixed-size little-endian records
 // (format: docs/raw_log_format.md). Appends are buffered and handed to the kernel at least every
-// flush period, so a kill -9 loses at most that much.
+// flush period, so a kill -9 loses at most that much. A write error (disk full) never throws out of
+// append/flush/close (they run on callback and timer threads): the first one is latched
+// (writeError()), the file keeps what reached it, and later records are counted as lost.
 #pragma once
 
 #include <array>
@@ -45,8 +47,9 @@ class RawKinematicsWriter {
   RawKinematicsWriter(const RawKinematicsWriter&) = delete;
   RawKinematicsWriter& operator=(const RawKinematicsWriter&) = delete;
 
-  // values.size() must equal layout.valueCount(); missing values are NaN (the caller pads).
-  // Flushes when the oldest buffered record is older than the flush period (by now_ns).
+  // values.size() must equal layout.valueCount() (else std::invalid_argument); missing values are
+  // NaN (the caller pads). Flushes when the oldest buffered record is older than the flush period
+  // (by now_ns). After a write error the record is only counted in recordsLost().
   void append(int64_t stamp_ns, int64_t receive_ns, const std::vector<double>& values, int64_t now_ns);
   // Hands buffered records to the kernel; called by a periodic timer so that a quiet topic is
   // flushed too. Safe from any thread.
@@ -55,7 +58,9 @@ class RawKinematicsWriter {
   void close();
 
   const std::string& path() const { return path_; }
-  uint64_t recordCount() const;
+  uint64_t recordCount() const;  // records buffered or handed to the kernel (not the lost ones)
+  uint64_t recordsLost() const;  // buffered when a write failed, or appended after it
+  std::string writeError() const;  // "cannot write <path>: <strerror>", empty while none
   uint64_t bytesWritten() const;  // header + records handed to the kernel or buffered
   int64_t firstStampNs() const;   // 0 when no record yet
   int64_t lastStampNs() const;
@@ -74,6 +79,9 @@ class RawKinematicsWriter {
   uint64_t bytes_written_ = 0;
   int64_t first_stamp_ns_ = 0;
   int64_t last_stamp_ns_ = 0;
+  int64_t last_flushed_stamp_ns_ = 0;
+  uint64_t records_lost_ = 0;
+  std::string write_error_;
 };
 
 }  // namespace offline

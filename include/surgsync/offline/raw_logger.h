@@ -45,12 +45,18 @@ class RawLogger : public recorder::Recording {
   double durationS() const override { return config_.duration_s; }
   // One status line per status_period_s.
   void logStatus() override;
-  // stop(); every file is closed and the report written.
+  // After a write error of any file (disk full): "disk full: <error>" (or "write failed: <error>"),
+  // so that runRecording stops the recording; empty while none.
+  std::string failure() override;
+  // stop(); every file is closed and the report written. False when a write error (disk full) cut
+  // the recording short (the process then exits 1).
   bool finish(const std::string& stop_reason) override;
   const RawLoggerOptions& options() const { return options_; }
   const recorder::RecorderConfig& config() const { return config_; }
   // Unsubscribes, drains the encoders, closes every file, writes the end files and the report.
-  // Returns the report (also written to meta/recording_report.json and printed).
+  // Returns the report (also written to meta/recording_report.json and printed). After a write
+  // error the report's stop_reason is "disk full: <error>" (or "write failed: <error>"),
+  // cut_short is true and end_times.json is not written.
   nlohmann::json stop(const std::string& reason);
 
  private:
@@ -59,6 +65,9 @@ class RawLogger : public recorder::Recording {
   void onContact(const recorder::StreamSpec& spec, recorder::ContactSample&& sample);
   void onImage(const recorder::StreamSpec& spec, recorder::ImageFrame&& frame);
   void onCameraInfo(const recorder::StreamSpec& spec, const recorder::CameraCalibration& calibration);
+  // Write errors (disk full) of any file: the first is kept; failure() then stops the recording.
+  void noteWriteFailure(const std::string& error);
+  std::string firstWriteFailure();
   void writeCameraInfoFiles();
   void writeCalibrationFolder();
   void writeStartFiles();
@@ -83,6 +92,9 @@ class RawLogger : public recorder::Recording {
   int64_t start_wall_ns_ = 0;
   int64_t last_status_wall_ns_ = 0;
   bool stopped_ = false;
+  std::mutex failure_mutex_;
+  std::string write_failure_;
+  bool failure_reported_ = false;
 };
 
 // Any ROS parameter tree as JSON (for meta/config.json).

@@ -21,9 +21,11 @@ STREAMS_FILE = "meta/streams.json"
 REPORT_FILE = "meta/recording_report.json"
 END_TIMES_FILE = "meta/end_times.json"
 JPEG_END_OF_IMAGE = b"\xff\xd9"
-# A kinematic sample stamped this far ahead of the log's usual stamp - receive offset (its median,
-# which absorbs a constant clock offset between machines) is a clock jump: dropped.
+# A kinematic sample whose transport delay (receive - stamp) is this much below the log's shortest
+# usual one (its 5th percentile, which absorbs a clock offset between machines; delays under load
+# only grow) was stamped ahead of its time: a clock jump, dropped.
 STAMP_AHEAD_LIMIT_NS = 500_000_000
+USUAL_DELAY_PERCENTILE = 5
 # Out-of-order, duplicated and jumped samples are dropped with a note while they are at most this
 # share of a log (or MAX_DROPPED_SAMPLES_ANYWAY); more means a corrupt log or mixed-up files.
 MAX_DROPPED_FRACTION = 0.05
@@ -234,9 +236,9 @@ class RawRecording:
 
 def ordered_sample_mask(stamps_ns: np.ndarray, receive_ns: np.ndarray):
     """(keep mask, number of jumped samples): a sample is kept when its stamp is not far ahead of its
-    arrival (STAMP_AHEAD_LIMIT_NS beyond the median offset) and is above every kept stamp before it."""
-    offsets_ns = stamps_ns - receive_ns
-    jumped = offsets_ns > np.median(offsets_ns) + STAMP_AHEAD_LIMIT_NS
+    arrival (delay STAMP_AHEAD_LIMIT_NS below the usual shortest) and is above every kept stamp before it."""
+    delays_ns = receive_ns.astype(np.int64) - stamps_ns
+    jumped = delays_ns < np.percentile(delays_ns, USUAL_DELAY_PERCENTILE) - STAMP_AHEAD_LIMIT_NS
     candidates = np.where(jumped, np.iinfo(np.int64).min, stamps_ns)
     # Kept: strictly above the running maximum of the (non-jumped) stamps before it.
     previous_max = np.concatenate([[np.iinfo(np.int64).min], np.maximum.accumulate(candidates)[:-1]])

@@ -69,6 +69,7 @@ void writeFileAtomically(const std::string& path, const std::string& content) {
     writeAllOrThrow(fd, content.data(), content.size(), temporary);
   } catch (const std::exception&) {
     ::close(fd);
+    ::unlink(temporary.c_str());  // a full disk: leave the old file, free what the copy took
     throw;
   }
   ::fsync(fd);

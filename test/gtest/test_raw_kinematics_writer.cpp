@@ -18,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "surgsync/offline/json_lines_writer.h"
 #include "surgsync/offline/posix_file.h"
 #include "surgsync/offline/raw_kinematics_writer.h"
 
@@ -53,6 +54,28 @@ off_t fileSize(const std::string& path) {
   struct stat info;
   return ::stat(path.c_str(), &info) == 0 ? info.st_size : -1;
 }
+
+// RLIMIT_FSIZE lowered for the scope (standing in for a full disk: write() then fails, EFBIG).
+class FileSizeLimit {
+ public:
+  explicit FileSizeLimit(off_t bytes) {
+    ::getrlimit(RLIMIT_FSIZE, &saved_);
+    struct rlimit limited = saved_;
+    limited.rlim_cur = static_cast<rlim_t>(bytes);
+    previous_handler_ = std::signal(SIGXFSZ, SIG_IGN);
+    ok_ = ::setrlimit(RLIMIT_FSIZE, &limited) == 0;
+  }
+  ~FileSizeLimit() {
+    ::setrlimit(RLIMIT_FSIZE, &saved_);
+    std::signal(SIGXFSZ, previous_handler_);
+  }
+  bool ok() const { return ok_; }
+
+ private:
+  struct rlimit saved_;
+  void (*previous_handler_)(int);
+  bool ok_ = false;
+};
 
 }  // namespace
 
@@ -141,25 +164,34 @@ TEST(RawKinematicsWriter, WriteErrorIsLatchedNotThrownAndFlushedRecordsStay) {
   writer.append(1, 1, {1.0}, 0);
   writer.append(2, 2, {0.0}, 0);
   writer.flush();
-  struct rlimit saved;
-  ASSERT_EQ(::getrlimit(RLIMIT_FSIZE, &saved), 0);
-  struct rlimit limited = saved;
-  limited.rlim_cur = static_cast<rlim_t>(header_size + 2 * 24);
-  auto* previous_handler = std::signal(SIGXFSZ, SIG_IGN);  // write() then fails with EFBIG
-  ASSERT_EQ(::setrlimit(RLIMIT_FSIZE, &limited), 0);
-  EXPECT_NO_THROW(writer.append(3, 3, {1.0}, 0));
-  EXPECT_NO_THROW(writer.append(4, 4, {1.0}, kFlushPeriodNs));  // flushes: fails
-  EXPECT_NO_THROW(writer.append(5, 5, {0.0}, kFlushPeriodNs));
-  EXPECT_NO_THROW(writer.flush());
-  EXPECT_NO_THROW(writer.close());
-  ::setrlimit(RLIMIT_FSIZE, &saved);
-  std::signal(SIGXFSZ, previous_handler);
+  {
+    FileSizeLimit limit(header_size + 2 * 24);
+    ASSERT_TRUE(limit.ok());
+    EXPECT_NO_THROW(writer.append(3, 3, {1.0}, 0));
+    EXPECT_NO_THROW(writer.append(4, 4, {1.0}, kFlushPeriodNs));  // flushes: fails
+    EXPECT_NO_THROW(writer.append(5, 5, {0.0}, kFlushPeriodNs));
+    EXPECT_NO_THROW(writer.flush());
+    EXPECT_NO_THROW(writer.close());
+  }
   EXPECT_NE(writer.writeError().find("cannot write " + path), std::string::npos) << writer.writeError();
   EXPECT_EQ(fileSize(path), header_size + 2 * 24);
   EXPECT_EQ(writer.recordCount(), 2u);
   EXPECT_EQ(writer.recordsLost(), 3u);
   EXPECT_EQ(writer.lastStampNs(), 2);
   EXPECT_EQ(writer.bytesWritten(), static_cast<uint64_t>(header_size + 2 * 24));
+}
+
+// A final file that does not fit keeps the old one and leaves no temporary copy taking space.
+TEST(WriteFileAtomically, AWriteErrorThrowsAndLeavesNoTemporaryFile) {
+  const std::string path = tempPath("atomic.json");
+  surgsync::offline::writeFileAtomically(path, "old\n");
+  {
+    FileSizeLimit limit(64);
+    ASSERT_TRUE(limit.ok());
+    EXPECT_THROW(surgsync::offline::writeFileAtomically(path, std::string(1000, 'x')), std::runtime_error);
+  }
+  EXPECT_EQ(fileSize(path), 4);
+  EXPECT_EQ(fileSize(path + ".tmp"), -1);
 }
 
 TEST(WriteFailureStopReason, NamesAFullDiskAsSuch) {

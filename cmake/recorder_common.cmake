@@ -3,6 +3,7 @@
 # See docs/recorder_common.md for the API.
 find_package(topic_tools REQUIRED)  # ShapeShifter: *_cp as PoseStamped or TransformStamped
 find_package(nlohmann_json 3 REQUIRED)
+find_package(yaml-cpp REQUIRED)  # checking calibration_dir files at start
 
 add_library(surgsync_recorder_common
   src/recorder/calibration_io.cpp
@@ -17,7 +18,7 @@ add_library(surgsync_recorder_common
   src/recorder/subscriber_set.cpp)
 target_include_directories(surgsync_recorder_common PUBLIC ${topic_tools_INCLUDE_DIRS})
 target_link_libraries(surgsync_recorder_common PUBLIC
-  ${catkin_LIBRARIES} ${topic_tools_LIBRARIES} ${OpenCV_LIBRARIES} nlohmann_json::nlohmann_json
+  ${catkin_LIBRARIES} ${topic_tools_LIBRARIES} ${OpenCV_LIBRARIES} nlohmann_json::nlohmann_json yaml-cpp
   Threads::Threads)
 add_dependencies(surgsync_recorder_common ${catkin_EXPORTED_TARGETS})
 

@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include <opencv2/core.hpp>
+#include <yaml-cpp/yaml.h>
 
 namespace surgsync {
 namespace recorder {
@@ -94,6 +95,31 @@ nlohmann::json stereoCalibParams(const CameraCalibration& left, const CameraCali
   out["F"] = rowsOf(fundamental);
   out["baseline_m"] = std::sqrt(t.dot(t));
   return out;
+}
+
+std::string checkCameraYamlFile(const std::string& path) {
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(path);
+  } catch (const YAML::BadFile&) {
+    return path + " cannot be read";
+  } catch (const YAML::Exception& error) {
+    return path + " is not valid YAML: " + error.msg + " at line " + std::to_string(error.mark.line + 1);
+  }
+  try {
+    if (!root.IsMap() || !root["image_width"] || !root["image_height"] ||
+        root["image_width"].as<int>() <= 0 || root["image_height"].as<int>() <= 0) {
+      return path + " is not a camera_info YAML: image_width and image_height must be positive integers";
+    }
+    const YAML::Node data = root["camera_matrix"]["data"];
+    if (!data.IsSequence() || data.size() != 9) {
+      return path + " is not a camera_info YAML: camera_matrix.data must hold 9 numbers";
+    }
+    for (const YAML::Node& value : data) value.as<double>();
+  } catch (const YAML::Exception&) {
+    return path + " is not a camera_info YAML: image_width, image_height and camera_matrix must be numbers";
+  }
+  return "";
 }
 
 }  // namespace recorder

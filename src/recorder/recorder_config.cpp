@@ -1,5 +1,7 @@
 #include "surgsync/recorder/recorder_config.h"
 
+#include "surgsync/recorder/calibration_io.h"
+
 #include <unistd.h>
 
 #include <algorithm>
@@ -169,10 +171,13 @@ std::string validateRecorderConfig(const RecorderConfig& config) {
     std::vector<std::string> needed = {"left.yaml"};
     if (!s.mono) needed.push_back("right.yaml");
     for (const std::string& name : needed) {
-      if (!fs::is_regular_file(fs::path(config.calibration_dir) / name, ec)) {
+      const std::string file = (fs::path(config.calibration_dir) / name).string();
+      if (!fs::is_regular_file(file, ec)) {
         return "~calibration_dir '" + config.calibration_dir + "' has no " + name +
                " (leave it empty to write the calibration from camera_info)";
       }
+      const std::string problem = checkCameraYamlFile(file);
+      if (!problem.empty()) return "~calibration_dir: " + problem;
     }
   }
   if (!config.hand_eye_dir.empty() && !fs::is_directory(config.hand_eye_dir, ec)) {

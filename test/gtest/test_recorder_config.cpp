@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <filesystem>
+#include <fstream>
 
 #include "surgsync/recorder/recorder_config.h"
 
@@ -71,4 +72,32 @@ TEST(RecorderConfig, NegativeDurationIsRejected) {
 TEST(RecorderConfig, SplitListAcceptsSpacesAndCommas) {
   EXPECT_EQ(splitList("PSM1, PSM2 ECM"), (std::vector<std::string>{"PSM1", "PSM2", "ECM"}));
   EXPECT_TRUE(splitList("  ").empty());
+}
+
+TEST(RecorderConfig, CalibrationDirFilesMustParse) {
+  const fs::path dir = fs::temp_directory_path() / ("surgsync_test_calibration_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  auto write = [&](const std::string& name, const std::string& text) {
+    std::ofstream(dir / name) << text;
+  };
+  const std::string valid =
+      "image_width: 640\nimage_height: 480\ncamera_matrix: {rows: 3, cols: 3, data: [1, 0, 2, 0, 1, 3, 0, 0, 1]}\n";
+  write("left.yaml", valid);
+  write("right.yaml", valid);
+  RecorderConfig config = validConfig();
+  config.calibration_dir = dir.string();
+  EXPECT_EQ(validateRecorderConfig(config), "");
+
+  write("right.yaml", "image_width: [640\nimage_height: 480\n");
+  std::string reason = validateRecorderConfig(config);
+  EXPECT_NE(reason.find("right.yaml is not valid YAML"), std::string::npos) << reason;
+
+  write("right.yaml", "image_width: 640\ncamera_matrix: {data: [1, 2]}\n");
+  reason = validateRecorderConfig(config);
+  EXPECT_NE(reason.find("image_width and image_height must be"), std::string::npos) << reason;
+
+  write("right.yaml", "image_width: 640\nimage_height: 480\ncamera_matrix: {data: [1, 2]}\n");
+  reason = validateRecorderConfig(config);
+  EXPECT_NE(reason.find("camera_matrix.data must hold 9 numbers"), std::string::npos) << reason;
+  fs::remove_all(dir);
 }

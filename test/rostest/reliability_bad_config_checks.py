@@ -117,12 +117,8 @@ for _case, (_recorders, _, _) in CASES.items():
 for _recorder in RECORDERS:
     setattr(BadConfiguration, f"test_{_recorder}_malformed_parameter_file",
             lambda self, r=_recorder: self.check_malformed_parameter_file(r))
-    # Known defect: calibration_dir is only checked for the files' presence, so a file that does not
-    # parse is copied into the clip (the validator then reports E_CALIBRATION). Fix: parse left.yaml and
-    # right.yaml in surgsync::recorder::validateRecorderConfig (yaml-cpp: image_width, image_height,
-    # camera_matrix) and name the file in the FATAL line.
     setattr(BadConfiguration, f"test_{_recorder}_malformed_calibration_file",
-            unittest.expectedFailure(lambda self, r=_recorder: self.check_malformed_calibration(r)))
+            lambda self, r=_recorder: self.check_malformed_calibration(r))
 
 if __name__ == "__main__":
     rostest.rosrun("surgsync", "reliability_bad_config", BadConfiguration, sys.argv)

@@ -359,16 +359,6 @@ class OfflineChecks:
         ecm = rawlog.read_kin_log(self.r.raw_dir / "kin" / "ECM_measured_js.bin")
         self.assertIn(self.r.ecm.jumped_ns[0], set(ecm.stamps_ns.tolist()))
 
-    def test_detached_match_refuses_the_log_clearly_instead_of_matching_wrongly(self):
-        output = self.r.match.stdout + self.r.match.stderr
-        if self.r.match.returncode == 0:
-            self.skipTest("detached_match now accepts bad ECM stamps (see the expected failure below)")
-        self.assertEqual(self.r.match.returncode, 2, output)
-        self.assertIn("ECM_", output)
-        self.assertNotIn("Traceback", output)
-        matched = self.r.work / "matched" / "offline_data"
-        self.assertFalse(matched.exists() and any(matched.iterdir()), "a refused log left a clip")
-
     def test_detached_match_skips_bad_samples_with_a_note(self):
         """One out-of-order or duplicated dVRK stamp, or one clock jump, must not make the raw log
         unmatchable: such samples are dropped with a note (surgsync.raw_recording)."""

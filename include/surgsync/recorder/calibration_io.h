@@ -31,5 +31,9 @@ std::string cameraCalibrationYaml(const CameraCalibration& calibration,
 // stereo_calib_params.json: cameraMatrixL/R, distCoeffsL/R, R, T, E, F, baseline_m.
 nlohmann::json stereoCalibParams(const CameraCalibration& left, const CameraCalibration& right);
 
+// "" when `path` is a camera_info YAML a clip can carry (it parses; image_width/image_height are
+// positive integers; camera_matrix has 9 numbers), else a one-line reason naming the file.
+std::string checkCameraYamlFile(const std::string& path);
+
 }  // namespace recorder
 }  // namespace surgsync

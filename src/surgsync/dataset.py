@@ -26,7 +26,7 @@ import numpy as np
 
 from .clip import RawClip, schema
 from .clip.errors import ClipError
-from .clip_order import frame_order_problems
+from .clip.order import frame_order_problems
 
 CAMERAS = ("left", "right", "side")
 

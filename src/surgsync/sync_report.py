@@ -24,7 +24,7 @@ import numpy as np
 from .clip import RawClip, schema
 from .clip.errors import ClipError
 from .clip.io import atomic_write_bytes, read_json
-from .clip_order import index_gap_problem, stamp_order_problem
+from .clip.order import index_gap_problem, stamp_order_problem
 
 NS_PER_MS = 1_000_000
 #: The recorder's own report at the clip root (drops, queue overflows); optional.
@@ -76,7 +76,7 @@ class ClipStamps:
     #: Ground truth from the simulator's time code: topic -> (frame position, error_ns); empty otherwise.
     truth_error_ns: Dict[str, List[Tuple[int, int]]]
     report: Optional[Dict[str, Any]]
-    #: Index gaps and left stamps going back (surgsync.clip_order): warned about, not hidden.
+    #: Index gaps and left stamps going back (surgsync.clip.order): warned about, not hidden.
     order_problems: List[str] = dataclasses.field(default_factory=list)
 
 

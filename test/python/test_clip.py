@@ -220,3 +220,12 @@ def test_command_line_reports_findings_and_exit_status(tmp_path):
     (clip / "annotation/phase/0.json").write_text('{"phase": "None"}')
     bad = run()
     assert bad.returncode == 1 and "E_LABEL" in bad.stdout and "1 errors" in bad.stdout
+
+
+def test_left_stamps_going_back_are_an_error(tmp_path):
+    clip = write_clip(tmp_path)
+    first, last = (clip / "time_syn/0.json").read_text(), (clip / "time_syn/2.json").read_text()
+    (clip / "time_syn/0.json").write_text(last)
+    (clip / "time_syn/2.json").write_text(first)
+    messages = [i.message for i in validate_clip(clip) if i.code == "E_STAMP_ORDER"]
+    assert messages and "go backwards or repeat at frame 1" in messages[0]

@@ -1,5 +1,5 @@
-"""surgsync.clip_order: the frame order checks the toolbox runs when it opens a clip."""
-from surgsync.clip_order import index_gap_problem, stamp_order_problem
+"""surgsync.clip.order: the frame order checks the toolbox runs when it opens a clip."""
+from surgsync.clip.order import index_gap_problem, stamp_order_problem
 
 
 def test_contiguous_indices_and_increasing_stamps_are_no_problem():

@@ -19,6 +19,7 @@ from . import schema
 from .calibration import read_camera_yaml
 from .errors import ClipError, ClipFormatError
 from .io import read_json
+from .order import index_gap_problem, stamp_order_problem
 
 _INDEX_NAME = re.compile(r"^(0|[1-9][0-9]*)\.(json|png)$")
 _PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
@@ -226,9 +227,8 @@ def validate_clip(path, check_images: bool = True) -> List[ValidationIssue]:
             continue
         indices_by_folder[folder] = _check_folder_names(clip, folder, out)
     reference = indices_by_folder.get("time_syn", [])
-    if reference != list(range(len(reference))):
-        out.add("E_INDEX_GAP", f"frame indices are not contiguous from 0 ({len(reference)} frames, "
-                f"first {reference[:3]}, last {reference[-3:]})")
+    for problem in index_gap_problem(reference):
+        out.add("E_INDEX_GAP", problem)
     for folder, indices in indices_by_folder.items():
         if indices != reference:
             missing = sorted(set(reference) - set(indices))[:5]
@@ -258,16 +258,18 @@ def validate_clip(path, check_images: bool = True) -> List[ValidationIssue]:
         out.add("E_HAND_EYE", f"{schema.HAND_EYE_FOLDER}/ must exist (it may be empty)")
     _check_meta(clip, out)
 
-    previous_left_ns = None
+    stamped_indices, left_stamps_ns = [], []
     for index in reference:
         left_ns = _check_time_syn(clip, index, out)
-        if left_ns is not None and previous_left_ns is not None and left_ns <= previous_left_ns:
-            out.add("E_STAMP_ORDER", f"frame {index}: image_left_stamp does not increase with the index")
-        previous_left_ns = left_ns if left_ns is not None else previous_left_ns
+        if left_ns is not None:
+            stamped_indices.append(index)
+            left_stamps_ns.append(left_ns)
         for arm in schema.REQUIRED_ARMS:
             if index in indices_by_folder.get(f"kinematic/{arm}", []):
                 _check_kinematics(clip, arm, index, out)
         _check_annotations(clip, index, out)
+    for problem in stamp_order_problem(stamped_indices, left_stamps_ns):
+        out.add("E_STAMP_ORDER", problem)
 
     if check_images:
         for folder in ("image/left", "image/right", side):

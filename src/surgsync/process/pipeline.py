@@ -20,7 +20,7 @@ from tqdm import tqdm
 
 from ..clip import RawClip, schema
 from ..clip.errors import ClipError
-from ..clip_order import frame_order_problems
+from ..clip.order import frame_order_problems
 from . import depth, flow, quality, rectify, reproject
 from .common import COMPLETE_MARKER, read_marker, stage_dir, write_marker
 from .config import load_config

@@ -1,5 +1,7 @@
-"""Frame order checks the toolbox runs when it opens a clip (process.py, sync_report.py,
-surgsync.dataset), so that a clip the validator rejects with E_INDEX_GAP / E_STAMP_ORDER is never
+"""Frame order checks: contiguous indices from 0 and increasing left stamps.
+
+The validator reports them as E_INDEX_GAP / E_STAMP_ORDER; the toolbox (process.py, sync_report.py,
+surgsync.dataset) runs the same checks when it opens a clip, so that a damaged clip is never
 processed, reported or loaded as if it were whole without a word.
 """
 from __future__ import annotations
@@ -8,7 +10,7 @@ from typing import List, Sequence
 
 import numpy as np
 
-from .clip import RawClip
+from .reader import RawClip
 
 
 def index_gap_problem(indices: Sequence[int]) -> List[str]:

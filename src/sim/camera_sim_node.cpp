@@ -7,18 +7,13 @@
 
 #include "surgsync/sim/camera_model.h"
 #include "surgsync/sim/param_helpers.h"
+#include "surgsync/sim/ros_time.h"
 #include "surgsync/sim/sim_clock.h"
 #include "surgsync/sim/time_code.h"
 
 namespace surgsync {
 namespace sim {
 namespace {
-
-ros::Time rosTimeFromNs(int64_t t_ns) {
-  ros::Time t;
-  t.fromNSec(static_cast<uint64_t>(std::max<int64_t>(0, t_ns)));
-  return t;
-}
 
 sensor_msgs::CameraInfo cameraInfoFromModel(const CameraModel& model, const std::string& frame_id) {
   sensor_msgs::CameraInfo info;

@@ -9,17 +9,12 @@
 
 #include "surgsync/sim/camera_model.h"
 #include "surgsync/sim/param_helpers.h"
+#include "surgsync/sim/ros_time.h"
 #include "surgsync/sim/sim_clock.h"
 
 namespace surgsync {
 namespace sim {
 namespace {
-
-ros::Time rosTimeFromNs(int64_t t_ns) {
-  ros::Time t;
-  t.fromNSec(static_cast<uint64_t>(std::max<int64_t>(0, t_ns)));
-  return t;
-}
 
 void fillJoints(const ArmState& state, sensor_msgs::JointState& msg) {
   for (int j = 0; j < state.joint_count; ++j) {

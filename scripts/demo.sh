@@ -19,6 +19,17 @@ export ROS_IP=127.0.0.1  # masters and nodes of the demo talk over loopback only
 free_port() { python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])'; }
 newest() { ls -1d "$1"/*/ 2>/dev/null | sed 's:/$::' | sort -t/ -k"$(($(tr -dc / <<<"$1" | wc -c) + 2))" -n | tail -1; }
 
+# Record for record_s seconds with a recorder launch file (sim:=true starts the simulator with it),
+# on a fresh master; the launch ends when the recorder does.
+record() {
+  local launch_file="$1" log="${ROS_LOG_DIR}/demo_$2.log" port
+  echo "== $3: roslaunch surgsync ${launch_file} sim:=true duration:=${record_s}"
+  port="$(free_port)"
+  ROS_MASTER_URI="http://127.0.0.1:${port}" roslaunch -p "${port}" surgsync "${launch_file}" sim:=true \
+    duration:="${record_s}" data_root:="${demo_root}" "${sim_args[@]}" >"${log}" 2>&1 \
+    || { tail -30 "${log}"; echo "demo: the $2 recording failed (log: ${log})"; exit 1; }
+}
+
 launch_pid=""
 stop_launch() {
   if [ -n "${launch_pid}" ] && kill -0 "${launch_pid}" 2>/dev/null; then
@@ -66,12 +77,7 @@ for t in sorted(set(streams) - set(at_rate)):
 PY
 stop_launch
 
-echo "== 2/4 online recording: roslaunch surgsync record_online.launch sim:=true duration:=${record_s}"
-port="$(free_port)"
-export ROS_MASTER_URI="http://127.0.0.1:${port}"
-roslaunch -p "${port}" surgsync record_online.launch sim:=true duration:="${record_s}" \
-  data_root:="${demo_root}" "${sim_args[@]}" >"${ROS_LOG_DIR}/demo_online.log" 2>&1 \
-  || { tail -30 "${ROS_LOG_DIR}/demo_online.log"; echo "demo: the online recording failed"; exit 1; }
+record record_online.launch online "2/4 online recording"
 online_clip="$(newest "${demo_root}/online")"
 python3 - "${online_clip}" <<'PY'
 import json, sys
@@ -86,12 +92,7 @@ print(f"drops: {drops['match_total']} unmatched references, {drops['queue_overfl
 PY
 rosrun surgsync validate_clip.py --no-images "${online_clip}"
 
-echo "== 3/4 offline recording: roslaunch surgsync record_offline.launch sim:=true duration:=${record_s}"
-port="$(free_port)"
-export ROS_MASTER_URI="http://127.0.0.1:${port}"
-roslaunch -p "${port}" surgsync record_offline.launch sim:=true duration:="${record_s}" \
-  data_root:="${demo_root}" "${sim_args[@]}" >"${ROS_LOG_DIR}/demo_offline.log" 2>&1 \
-  || { tail -30 "${ROS_LOG_DIR}/demo_offline.log"; echo "demo: the offline recording failed"; exit 1; }
+record record_offline.launch offline "3/4 offline recording"
 raw_dir="$(newest "${demo_root}/offline_raw")"
 python3 - "${raw_dir}" <<'PY'
 import json, sys

@@ -53,6 +53,11 @@ def test_targets_are_met_missed_or_not_counted():
     assert rows["paper: offline frames on disk (fraction)"][3] == "met"
     assert rows["paper: offline samples on disk (fraction)"][3] == "MISSED"
     assert rows["paper: detached_match time ÷ recorded time"][3] == "met"
+    short_clip = {r[0]: r for r in report.targets(results(), ["paper"], detached_fps=15.0)}
+    assert short_clip["paper: detached_match time ÷ recorded time"][3] == \
+        "met (not comparable: a 9.9 Hz clip of the 15 Hz asked for)"
+    assert {r[0]: r for r in report.targets(results(), ["paper"], detached_fps=10.0)}[
+        "paper: detached_match time ÷ recorded time"][3] == "met"
     behind = {r[0]: r for r in report.targets(results(online_kept_up=False), ["paper"])}
     assert behind["paper: online output rate (packets/s)"][3] == "met (not counted: source behind)"
 

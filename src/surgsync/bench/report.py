@@ -18,6 +18,8 @@ PAPER_DETACHED_PER_RECORDED = (3.0, 5.0)
 TARGET_ONLINE_LATENCY_MEAN_MS = 0.5
 TARGET_ONLINE_RATE_HZ = 3 * PAPER_FIGURES["online"]["frequency_mean_hz"]
 TARGET_DETACHED_PER_RECORDED = 1.0
+#: a detached_match clip below this share of the asked rate did less work than the target assumes
+SOURCE_SHARE_FOR_SAME_WORK = 0.95
 CAMERA_SHORT = {"left": "L", "right": "R", "side": "S"}
 
 COLUMNS = ("scenario", "recorder", "source", "output rate (Hz)", "frames on disk", "samples on disk",
@@ -189,7 +191,9 @@ def intake_table(results) -> str:
                           intake_rows(results))
 
 
-def targets(results: Mapping[str, Mapping[str, Mapping[str, Any]]], scenarios_1080p: Sequence[str]) -> List[List[str]]:
+def targets(results: Mapping[str, Mapping[str, Mapping[str, Any]]], scenarios_1080p: Sequence[str],
+            detached_fps: Optional[float] = None) -> List[List[str]]:
+    """One row per target; detached_fps is the clip rate the paper scenario asked detached_match for."""
     rows = []
     for scenario in scenarios_1080p:
         online = results.get(scenario, {}).get("online")
@@ -204,14 +208,19 @@ def targets(results: Mapping[str, Mapping[str, Mapping[str, Any]]], scenarios_10
     for what in ("frames", "samples"):
         rows.append(_target(f"paper: offline {what} on disk (fraction)", offline,
                             _get(offline, what, "fraction") if offline else None, "= 1.000", lambda v: v >= 1.0))
-    rows.append(_target("paper: detached_match time ÷ recorded time", offline,
-                        _get(offline, "detached_match", "wall_per_recorded_s") if offline else None,
-                        f"≤ {TARGET_DETACHED_PER_RECORDED:g}", lambda v: v <= TARGET_DETACHED_PER_RECORDED))
+    detached = _target("paper: detached_match time ÷ recorded time", offline,
+                       _get(offline, "detached_match", "wall_per_recorded_s") if offline else None,
+                       f"≤ {TARGET_DETACHED_PER_RECORDED:g}", lambda v: v <= TARGET_DETACHED_PER_RECORDED)
+    clip_hz = _get(offline, "detached_match", "output_rate_hz") if offline else None
+    if clip_hz is not None and detached_fps and clip_hz < SOURCE_SHARE_FOR_SAME_WORK * detached_fps:
+        # fewer frames matched than asked for (the raw log lacked them): less work than the target means
+        detached[3] += f" (not comparable: a {clip_hz:.1f} Hz clip of the {detached_fps:g} Hz asked for)"
+    rows.append(detached)
     return rows
 
 
-def targets_table(results, scenarios_1080p) -> str:
-    return markdown_table(("target", "goal", "ours", "status"), targets(results, scenarios_1080p))
+def targets_table(results, scenarios_1080p, detached_fps=None) -> str:
+    return markdown_table(("target", "goal", "ours", "status"), targets(results, scenarios_1080p, detached_fps))
 
 
 def topic_tables(scenario: str, recorder: str, result: Mapping[str, Any]) -> str:
@@ -240,12 +249,13 @@ def results_markdown(meta: Mapping[str, Any], results: Mapping[str, Mapping[str,
              + (f"; the whole run took {meta['bench_wall_s'] / 60:.1f} min." if meta.get("bench_wall_s") else "."), "",
              "## Scenarios", ""]
     loads = meta.get("load_at_scenario_start") or {}
+    paper_fps = next((s.get("detached_match_fps") for s in scenarios if s["name"] == "paper"), None)
     lines += [f"- **{s['name']}**: {s['description']}"
               + (f" (load average at its start: {loads[s['name']]})" if s["name"] in loads else "") for s in scenarios]
     lines += ["", "## Results", "", main_table(results), "",
               "Columns: see the README, section *Benchmarks*. Values in brackets: the simulator fell behind "
               "its nominal rates in that run, so they are not counted.", "",
-              "## Targets", "", targets_table(results, meta["scenarios_1080p"]), "",
+              "## Targets", "", targets_table(results, meta["scenarios_1080p"], paper_fps), "",
               "## Where frames were lost", "",
               "Frames the recorder process never received were lost in the ROS transport (the publisher "
               "drops when a subscriber's socket is not drained); the recorder's own drops are counted in its report.",

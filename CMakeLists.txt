@@ -22,9 +22,11 @@ catkin_package(
 include_directories(include ${catkin_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS})
 
 # One file per component, so that each part's targets and tests sit beside each other.
-# SURGSYNC_COMPONENTS lets a developer build one part alone (e.g. -DSURGSYNC_COMPONENTS=sim).
-set(SURGSYNC_COMPONENTS "sim;recorder_common;online_recorder;raw_logger;nodelets" CACHE STRING
-  "C++ components to build")
+# -DSURGSYNC_COMPONENTS=sim lets a developer build one part alone. The default is not cached, so
+# an existing workspace picks up components added later.
+if(NOT DEFINED SURGSYNC_COMPONENTS)
+  set(SURGSYNC_COMPONENTS sim recorder_common online_recorder raw_logger nodelets)
+endif()
 foreach(component ${SURGSYNC_COMPONENTS})
   include(cmake/${component}.cmake)
 endforeach()

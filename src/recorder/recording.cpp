@@ -44,7 +44,10 @@ RecordingThread::RecordingThread(Recording& recording, ros::NodeHandle private_n
 
 RecordingThread::~RecordingThread() {
   unloading_ = true;
-  stop_.request("nodelet unloaded");  // no-op when ~stop, ~duration or ROS shutdown came first
+  // A manager shutting down unloads its nodelets after ros::ok() turned false: that is a ROS
+  // shutdown, whichever of the recording's poll and this destructor sees it first. A no-op when
+  // ~stop or ~duration came first.
+  stop_.request(ros::ok() ? "nodelet unloaded" : "ROS shutdown");
   thread_.join();
 }
 

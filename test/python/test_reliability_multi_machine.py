@@ -25,6 +25,7 @@ from surgsync.clip import RawClip, errors, validate_clip
 MASTER_PORT = 12031
 RECORD_S = 10.0
 OUTAGE_AT_S, OUTAGE_S = 4.0, 2.0
+ARRIVAL_WAIT_MS = 500.0  # the online recorder's default (config/online_recorder.yaml)
 TOLERANCE_MS = 10.0
 
 
@@ -166,9 +167,12 @@ def test_the_link_outage_is_a_counted_gap_and_recording_resumes(recording):
     clip = RawClip(recording["clip"])
     left_ns = np.array([clip.time_syn(i)["images"]["left"] for i in clip.indices], dtype=np.int64)
     down_ns, up_ns = recording["outage_ns"]
-    # Kinematics from host A cannot arrive while B's link is down: no frame from inside the outage
-    # (a margin for the link's own switching time), frames on both sides of it.
-    inside = (left_ns > down_ns + 300_000_000) & (left_ns < up_ns - 300_000_000)
+    # Kinematics from host A cannot arrive while B's link is down; TCP delivers them late once it is
+    # up again, so a frame held for its samples (arrival_wait_ms past stamp + tolerance, default
+    # 500 ms) may still be matched, with its true samples, from the end of the outage. Earlier in the
+    # outage no frame can be (a margin for the link's own switching time); frames on both sides of it.
+    held_ns = int((ARRIVAL_WAIT_MS + TOLERANCE_MS) * 1e6)
+    inside = (left_ns > down_ns + 300_000_000) & (left_ns < up_ns - held_ns - 300_000_000)
     assert not inside.any(), f"{int(inside.sum())} frames inside the outage"
     assert np.count_nonzero(left_ns < down_ns) > 30
     assert np.count_nonzero(left_ns > up_ns + 1_000_000_000) > 30, "recording did not resume after the outage"

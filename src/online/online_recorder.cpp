@@ -168,7 +168,11 @@ void OnlineRecorder::onSample(const StreamSpec& spec, recorder::Sample&& sample)
     after = policy_->stats().streams[stream];
   }
   if (accepted) {
-    if (after.out_of_order > before.out_of_order) {
+    if (after.ahead > before.ahead) {
+      ROS_WARN_THROTTLE(5.0, "%s: sample stamped %.0f ms ahead of its arrival, beyond the stream's "
+                        "usual lead (kept; counted as stamped_ahead)", spec.topic.c_str(),
+                        recorder::nsToMs(stamp_ns - receive_ns));
+    } else if (after.out_of_order > before.out_of_order) {
       ROS_WARN_THROTTLE(5.0, "%s: sample arrived after a newer one (out of order; counted)",
                         spec.topic.c_str());
     }
@@ -548,6 +552,7 @@ nlohmann::json OnlineRecorder::buildReport(const std::string& stop_reason, bool 
   json duplicate_stamps = json::object();
   json out_of_order = json::object();
   json stamp_jumps = json::object();
+  json stamped_ahead = json::object();
   for (const StreamSpec& spec : streams_) {
     const SyncStreamStats& st = stats.streams[spec.index];
     json misses = json::object();
@@ -561,6 +566,7 @@ nlohmann::json OnlineRecorder::buildReport(const std::string& stop_reason, bool 
     if (st.duplicate_stamps > 0) duplicate_stamps[spec.id] = st.duplicate_stamps;
     if (st.out_of_order > 0) out_of_order[spec.id] = st.out_of_order;
     if (st.stamp_jumps > 0) stamp_jumps[spec.id] = st.stamp_jumps;
+    if (st.ahead > 0) stamped_ahead[spec.id] = st.ahead;
     streams.push_back({{"id", spec.id},
                        {"topic", spec.topic},
                        {"required", policy_->options(spec.index).required},
@@ -570,6 +576,7 @@ nlohmann::json OnlineRecorder::buildReport(const std::string& stop_reason, bool 
                        {"duplicate_stamps", st.duplicate_stamps},
                        {"out_of_order", st.out_of_order},
                        {"stamp_jumps", st.stamp_jumps},
+                       {"stamped_ahead", st.ahead},
                        {"evicted_unused", st.evicted}});
   }
   std::vector<int64_t> reference_stamps;
@@ -609,6 +616,7 @@ nlohmann::json OnlineRecorder::buildReport(const std::string& stop_reason, bool 
         {"duplicate_stamps", duplicate_stamps},
         {"stamp_jumps", stamp_jumps}}},
       {"out_of_order_samples", out_of_order},
+      {"stamped_ahead_samples", stamped_ahead},
       {"optional_absent", optional_absent},
       {"rate_hz", summaryJson(ratePerSecond(reference_stamps))},
       {"latency_ms", latencyReport(streams_, frames)},

@@ -335,3 +335,54 @@ TEST(NearestSyncPolicy, StampsFarAheadOfTheirArrivalAreClockJumps) {
   EXPECT_EQ(policy.stats().streams[1].stamp_jumps, 1u);
   EXPECT_EQ(policy.buffered(1), 3u);
 }
+
+// Stream a at 1 kHz, each sample received 30 ms after its stamp (a loaded publisher); references
+// every 16 ms from 100 ms, received 1 ms after their stamp. At 150 ms one sample S arrives stamped
+// 550 ms (400 ms ahead of its arrival: under max stamp lead). Before the fix S ended every wait
+// up to 540 ms at once: the references of 150-540 ms were decided before their real samples came
+// and dropped as too early. Now S is counted as ahead and every reference is matched with its
+// real, coincident sample (where S itself falls a real sample coincides, so S is nobody's nearest).
+TEST(NearestSyncPolicy, OneSampleStampedAheadCostsNoOtherReference) {
+  Policy policy({{"left", true, StreamMode::kNearest, msToNs(10)},
+                 {"a", true, StreamMode::kNearest, msToNs(10)}},
+                msToNs(2000), msToNs(500), msToNs(500));
+  std::vector<NearestSyncPolicy<int>::Match> matches;
+  int references = 0;
+  for (int now_ms = 90; now_ms <= 800; ++now_ms) {
+    const int64_t now = at(now_ms);
+    policy.add(1, at(now_ms - 30), now_ms - 30, now);
+    const int ref_ms = now_ms - 1;
+    if (ref_ms >= 100 && ref_ms <= 700 && (ref_ms - 100) % 16 == 0) {
+      policy.add(0, at(ref_ms), ref_ms, now);
+      ++references;
+    }
+    if (now_ms == 150) EXPECT_TRUE(policy.add(1, at(550) + 1, -1, now));  // buffered: may be nearest
+    for (auto& m : policy.process(now)) matches.push_back(std::move(m));
+  }
+  for (auto& m : policy.flush(at(800))) matches.push_back(std::move(m));
+  EXPECT_EQ(policy.stats().streams[1].ahead, 1u);
+  EXPECT_EQ(policy.stats().dropped, 0u);
+  EXPECT_EQ(policy.stats().streams[1].out_of_order, 0u);  // the real samples after S are in order
+  ASSERT_EQ(matches.size(), static_cast<size_t>(references));
+  for (const auto& m : matches) {
+    ASSERT_TRUE(m.samples[1]);
+    EXPECT_EQ(m.samples[1]->stamp_ns, m.reference_ns);  // its own coincident sample
+  }
+}
+
+// The same sample stamped ahead, but references whose window it falls into have no real sample
+// closer than it: it is used there (it touches those frames), and only there.
+TEST(NearestSyncPolicy, AheadSampleIsStillTheNearestWhereItIsTheClosest) {
+  Policy policy({{"left", true, StreamMode::kNearest, msToNs(10)},
+                 {"a", true, StreamMode::kNearest, msToNs(10)}},
+                msToNs(2000), msToNs(20), msToNs(500));
+  for (int ms = 0; ms <= 20; ++ms) policy.add(1, at(ms), ms, at(ms));
+  EXPECT_TRUE(policy.add(1, at(300), -1, at(21)));  // 279 ms ahead of its arrival
+  policy.add(0, at(298), 0, at(22));                // a reference near S, arriving early
+  // The stream's real samples stop (an arm pause): R is decided at its deadline with S.
+  EXPECT_TRUE(policy.process(at(298 + 9)).empty());
+  auto matches = policy.process(at(298 + 10 + 20));
+  ASSERT_EQ(matches.size(), 1u);
+  EXPECT_EQ(matches[0].samples[1]->payload, -1);
+  EXPECT_EQ(policy.stats().streams[1].ahead, 1u);
+}

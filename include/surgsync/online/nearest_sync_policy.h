@@ -18,9 +18,16 @@
 // max_stamp_lead (a clock jump). A sample older than the newest of its stream is buffered in
 // order (it may be the nearest) and counted as out of order. References are decided in stamp
 // order, so the admitted packets come out in increasing reference stamp.
+//
+// A sample stamped ahead of its stream's usual lead (stamp - arrival, median of the last few
+// samples) by more than the stream's tolerance, yet under max_stamp_lead, is buffered (it may be
+// the nearest to some reference) but counted as `ahead` and never taken as the sign that a window
+// has closed: otherwise one such sample would decide every reference it is ahead of before their
+// real samples arrive, and drop them all as too early.
 #pragma once
 
 #include <algorithm>
+#include <array>
 #include <cstdint>
 #include <deque>
 #include <limits>
@@ -60,6 +67,8 @@ struct SyncStreamStats {
   uint64_t duplicate_stamps = 0;                  // stamp already received: rejected on arrival
   uint64_t out_of_order = 0;                      // older than the stream's newest: buffered
   uint64_t stamp_jumps = 0;                       // too far ahead of arrival: rejected
+  uint64_t ahead = 0;                             // ahead of the stream's usual lead: buffered,
+                                                  // no evidence that a window closed
   uint64_t evicted = 0;                           // pushed out by the time-span bound (on the
                                                   // reference stream: undecided references)
   uint64_t misses[kMissCauseCount] = {0, 0, 0};   // required: the reference was dropped
@@ -85,6 +94,7 @@ class NearestSyncPolicy {
   struct Entry {
     int64_t stamp_ns = 0;
     Payload payload{};
+    bool on_time = true;  // false: stamped ahead of the stream's usual lead (see above)
   };
   // samples[s] is stream s's chosen entry (samples[0] the reference); empty for an absent
   // optional stream.
@@ -103,6 +113,7 @@ class NearestSyncPolicy {
       : options_(std::move(streams)),
         buffers_(options_.size()),
         first_stamp_ns_(options_.size(), 0),
+        leads_(options_.size()),
         newest_stamp_ns_(options_.size(), 0),
         buffer_span_ns_(buffer_span_ns),
         arrival_wait_ns_(arrival_wait_ns),
@@ -146,8 +157,15 @@ class NearestSyncPolicy {
       ++st.duplicate_stamps;  // the first copy stays
       return false;
     }
-    if (stamp_ns < newest_stamp_ns_[stream]) ++st.out_of_order;
-    newest_stamp_ns_[stream] = std::max(newest_stamp_ns_[stream], stamp_ns);
+    const bool on_time = isOnTime(stream, stamp_ns, receive_ns);
+    if (!on_time) {
+      ++st.ahead;
+    } else {
+      // Only on-time samples move the stream's newest stamp: the real samples that follow one
+      // stamped ahead are not out of order.
+      if (stamp_ns < newest_stamp_ns_[stream]) ++st.out_of_order;
+      newest_stamp_ns_[stream] = std::max(newest_stamp_ns_[stream], stamp_ns);
+    }
     if (stream == 0) {
       if (decided_any_ && stamp_ns <= last_reference_ns_) {
         ++stats_.out_of_order_references;
@@ -163,7 +181,7 @@ class NearestSyncPolicy {
     if (first_stamp_ns_[stream] == 0 || stamp_ns < first_stamp_ns_[stream]) {
       first_stamp_ns_[stream] = stamp_ns;
     }
-    buffer.insert(at, Entry{stamp_ns, std::move(payload)});  // sorted, whatever the arrival order
+    buffer.insert(at, Entry{stamp_ns, std::move(payload), on_time});  // sorted, any arrival order
     enforceSpan(stream);
     return true;
   }
@@ -211,7 +229,7 @@ class NearestSyncPolicy {
     // Held: any later sample ends the state sought. Nearest: a sample past the window (the buffer
     // is sorted, so the newest one tells).
     const int64_t window_end_ns = held ? ref_ns : ref_ns + o.tolerance_ns;
-    const bool seen_past_window = !buffer.empty() && buffer.back().stamp_ns > window_end_ns;
+    const bool seen_past_window = onTimePastWindow(buffer, window_end_ns);
     const bool deadline_passed = now_ns >= window_end_ns + arrival_wait_ns_;
     if (!seen_past_window && !force && !deadline_passed) return c;  // kWait
     if (held) {
@@ -305,6 +323,38 @@ class NearestSyncPolicy {
     return out;
   }
 
+  // Whether an on-time sample stamped past `window_end_ns` has arrived. The buffer is sorted, so
+  // the scan from the newest end stops at the first on-time sample (samples stamped ahead are rare).
+  static bool onTimePastWindow(const std::deque<Entry>& buffer, int64_t window_end_ns) {
+    for (auto it = buffer.rbegin(); it != buffer.rend() && it->stamp_ns > window_end_ns; ++it) {
+      if (it->on_time) return true;
+    }
+    return false;
+  }
+
+  // Records the sample's lead (stamp - arrival) and says whether it is within the stream's
+  // tolerance of the median of the last kLeadHistory leads. Unknown arrival times, and the first
+  // samples of a stream (no history yet), are on time.
+  bool isOnTime(size_t stream, int64_t stamp_ns, int64_t receive_ns) {
+    if (receive_ns == 0) return true;
+    LeadHistory& h = leads_[stream];
+    const int64_t lead_ns = stamp_ns - receive_ns;
+    bool on_time = true;
+    if (h.count >= kLeadMinHistory) {
+      std::array<int64_t, kLeadHistory> sorted{};
+      const size_t n = std::min(h.count, kLeadHistory);
+      std::copy(h.values.begin(), h.values.begin() + n, sorted.begin());
+      std::nth_element(sorted.begin(), sorted.begin() + n / 2, sorted.begin() + n);
+      on_time = lead_ns - sorted[n / 2] <= options_[stream].tolerance_ns;
+    }
+    // Every lead enters the history: one sample ahead barely moves the median, while a lasting
+    // clock step becomes the new usual lead after half the history.
+    h.values[h.next] = lead_ns;
+    h.next = (h.next + 1) % kLeadHistory;
+    ++h.count;
+    return on_time;
+  }
+
   // After deciding `ref_ns`: samples older than ref - tolerance can serve no later reference.
   // The newest of them is kept (a held stream's state, and the "too early" diagnosis).
   void trimDecided(int64_t ref_ns) {
@@ -328,7 +378,16 @@ class NearestSyncPolicy {
 
   std::vector<SyncStreamOptions> options_;
   std::vector<std::deque<Entry>> buffers_;
+  static constexpr size_t kLeadHistory = 15;   // leads kept per stream for the median
+  static constexpr size_t kLeadMinHistory = 5;  // fewer: every sample is on time
+  struct LeadHistory {
+    std::array<int64_t, kLeadHistory> values{};
+    size_t next = 0;
+    size_t count = 0;
+  };
+
   std::vector<int64_t> first_stamp_ns_;  // earliest stamp received per stream (0: none yet)
+  std::vector<LeadHistory> leads_;       // recent stamp - arrival per stream
   std::vector<int64_t> newest_stamp_ns_;  // newest stamp accepted per stream (0: none yet)
   int64_t buffer_span_ns_;
   int64_t arrival_wait_ns_;

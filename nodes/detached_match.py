@@ -27,7 +27,10 @@ def parse_args(argv):
     defaults = MatchOptions()
     parser.add_argument("--image-tolerance-ms", type=float, default=defaults.image_tolerance_ms,
                         help="farthest a right/side frame may be from the left one; a left frame without "
-                             "one is skipped (default: half that camera's frame period + 5 ms)")
+                             "one is skipped (default: half that camera's nominal frame period + 5 ms)")
+    parser.add_argument("--camera-rate-hz", action="append", default=[], metavar="CAMERA=HZ",
+                        help="a camera's nominal frame rate (left, right, side), repeatable; default: "
+                             "its shortest common frame interval in the log (lost frames do not lower it)")
     parser.add_argument("--kinematic-max-gap-ms", type=float, default=defaults.kinematic_max_gap_ms,
                         help="farthest apart the two samples interpolated at a frame may be (without "
                              "interpolation: the closest at most half of it away); else the topic is "
@@ -39,6 +42,19 @@ def parse_args(argv):
     return parser.parse_args(argv)
 
 
+def parse_camera_rates(values):
+    rates = []
+    for value in values:
+        name, sep, rate = value.partition("=")
+        try:
+            rates.append((name, float(rate)))
+        except ValueError:
+            sep = ""
+        if not sep or not name:
+            sys.exit(f"detached_match.py: --camera-rate-hz takes CAMERA=HZ, got {value!r}")
+    return tuple(rates)
+
+
 def main(argv=None) -> int:
     args = parse_args(argv)
     raw_dir = args.raw_dir
@@ -46,7 +62,8 @@ def main(argv=None) -> int:
     data_root = args.out if args.out is not None else raw_dir.resolve().parent.parent
     options = MatchOptions(fps=args.fps, k=args.k, interpolate=args.interpolate, workers=args.workers,
                            png_compression=args.png_compression, image_tolerance_ms=args.image_tolerance_ms,
-                           kinematic_max_gap_ms=args.kinematic_max_gap_ms)
+                           kinematic_max_gap_ms=args.kinematic_max_gap_ms,
+                           camera_rates_hz=parse_camera_rates(args.camera_rate_hz))
     bar = None
 
     def progress(done, total):

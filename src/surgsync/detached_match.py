@@ -49,7 +49,7 @@ REPORT_FILE = "match_report.json"
 INTERPOLATIONS = ("linear", "none")
 #: Pose values are position (3) then orientation x y z w (4): the quaternion columns.
 POSE_QUATERNION_COLUMNS = slice(3, 7)
-#: Default image tolerance: half the camera's median frame period plus this (stamp jitter).
+#: Default image tolerance: half the camera's nominal frame period plus this (stamp jitter).
 IMAGE_TOLERANCE_MARGIN_MS = 5.0
 DEFAULT_KINEMATIC_MAX_GAP_MS = 50.0
 
@@ -60,12 +60,13 @@ class MatchError(Exception):
 
 @dataclasses.dataclass(frozen=True)
 class MatchOptions:
-    fps: Optional[float] = None  # None: the left camera's median rate
+    fps: Optional[float] = None  # None: the left camera's nominal rate
     k: int = 1
     interpolate: str = "linear"
     workers: int = max(1, (os.cpu_count() or 1))
     png_compression: int = 1
-    image_tolerance_ms: Optional[float] = None  # None: half each camera's frame period + margin
+    image_tolerance_ms: Optional[float] = None  # None: half each camera's nominal period + margin
+    camera_rates_hz: Tuple[Tuple[str, float], ...] = ()  # (camera, Hz): nominal rates, else estimated
     kinematic_max_gap_ms: float = DEFAULT_KINEMATIC_MAX_GAP_MS
 
     def check(self) -> None:
@@ -77,6 +78,9 @@ class MatchOptions:
             raise MatchError(f"--interpolate must be one of {INTERPOLATIONS}, got {self.interpolate!r}")
         if self.workers < 1:
             raise MatchError(f"--workers must be at least 1, got {self.workers}")
+        for name, rate_hz in self.camera_rates_hz:
+            if not (rate_hz > 0 and math.isfinite(rate_hz)):
+                raise MatchError(f"--camera-rate-hz {name}= must be a positive number of Hz, got {rate_hz}")
         for flag, value in (("--image-tolerance-ms", self.image_tolerance_ms),
                             ("--kinematic-max-gap-ms", self.kinematic_max_gap_ms)):
             if value is not None and not (value > 0 and math.isfinite(value)
@@ -87,7 +91,8 @@ class MatchOptions:
     def identity(self) -> dict:
         """What must agree for a re-run to resume a clip (workers and compression may change)."""
         return {"fps": self.fps, "k": self.k, "interpolate": self.interpolate,
-                "image_tolerance_ms": self.image_tolerance_ms, "kinematic_max_gap_ms": self.kinematic_max_gap_ms}
+                "image_tolerance_ms": self.image_tolerance_ms, "kinematic_max_gap_ms": self.kinematic_max_gap_ms,
+                "camera_rates_hz": dict(self.camera_rates_hz)}
 
 
 # --- planning (pure) ---------------------------------------------------------------------------
@@ -137,12 +142,21 @@ def _nearest_within(stamps_ns: np.ndarray, t_ns: int, limit_ns: int) -> Optional
     return index if abs(int(stamps_ns[index]) - t_ns) <= limit_ns else None
 
 
-def image_tolerance_ns(camera: CameraStream, options: MatchOptions) -> int:
+def camera_period_ns(name: str, camera: CameraStream, options: MatchOptions) -> Optional[int]:
+    """The camera's nominal frame period: from --camera-rate-hz, else its shortest common stamp
+    interval (never the median, which a log that lost frames inflates)."""
+    rates = dict(options.camera_rates_hz)
+    if name in rates:
+        return int(round(1e9 / rates[name]))
+    return matching.nominal_period_ns(camera.stamps_ns)
+
+
+def image_tolerance_ns(name: str, camera: CameraStream, options: MatchOptions) -> int:
     """How far from the reference a frame of ``camera`` may be: the option, else half the camera's
-    median frame period + IMAGE_TOLERANCE_MARGIN_MS (within the clip's stamp window)."""
+    nominal frame period + IMAGE_TOLERANCE_MARGIN_MS (within the clip's stamp window)."""
     if options.image_tolerance_ms is not None:
         return matching.ms_to_ns(options.image_tolerance_ms)
-    period_ns = matching.median_period_ns(camera.stamps_ns) or 0
+    period_ns = camera_period_ns(name, camera, options) or 0
     return min(period_ns // 2 + matching.ms_to_ns(IMAGE_TOLERANCE_MARGIN_MS), schema.STAMP_WINDOW_NS)
 
 
@@ -177,7 +191,7 @@ def plan_match(recording: RawRecording, options: MatchOptions) -> MatchPlan:
     left = recording.cameras["left"]
     fps = options.fps
     if fps is None:
-        period_ns = matching.median_period_ns(left.stamps_ns)
+        period_ns = camera_period_ns("left", left, options)
         if period_ns is None or period_ns <= 0:
             raise MatchError("the left camera has fewer than 2 frames: pass --fps explicitly")
         fps = 1e9 / period_ns
@@ -192,7 +206,7 @@ def plan_match(recording: RawRecording, options: MatchOptions) -> MatchPlan:
     # must strictly increase in a clip).
     keep = np.concatenate([[True], np.diff(left_frames) > 0])
     grid, left_frames, duplicates = grid[keep], left_frames[keep], int(np.count_nonzero(~keep))
-    tolerances = {name: image_tolerance_ns(camera, options)
+    tolerances = {name: image_tolerance_ns(name, camera, options)
                   for name, camera in recording.cameras.items() if name != "left"}
     skipped = {}
     for name, camera in recording.cameras.items():

@@ -147,6 +147,25 @@ def overlap(spans_ns: Sequence[tuple]) -> Optional[tuple]:
     return (start_ns, end_ns) if start_ns <= end_ns else None
 
 
+#: nominal_period_ns: the shortest common interval is the median of the intervals at most this
+#: much longer than the NOMINAL_PERIOD_QUANTILE one (a cluster, not one jittered value).
+NOMINAL_PERIOD_QUANTILE = 0.05
+NOMINAL_PERIOD_CLUSTER = 1.5
+
+
+def nominal_period_ns(stamps_ns: np.ndarray) -> Optional[int]:
+    """A stream's frame period as published, from its shortest common stamp interval; None with
+    under 2 distinct stamps. Unlike the median, it does not grow when frames were lost: with 90 %
+    of frames lost at random, one interval in ten is still a single period."""
+    intervals = np.diff(np.asarray(stamps_ns, dtype=np.int64))
+    intervals = np.sort(intervals[intervals > 0])
+    if not len(intervals):
+        return None
+    shortest = intervals[int(NOMINAL_PERIOD_QUANTILE * (len(intervals) - 1))]
+    cluster = intervals[intervals <= NOMINAL_PERIOD_CLUSTER * shortest]
+    return int(np.median(cluster))
+
+
 def median_period_ns(stamps_ns: np.ndarray) -> Optional[int]:
     """Median spacing of a stream's stamps (its rate is 1e9 / this), None with under 2 samples."""
     if len(stamps_ns) < 2:

@@ -376,3 +376,46 @@ def test_cli_matches_and_prints_the_summary(tmp_path):
     assert result.returncode == 0, result.stderr
     assert "detached_match: note: the logger did not stop cleanly" in result.stderr
     assert "frames at 10.000 Hz" in result.stdout and "latency |stamp - reference|" in result.stdout
+
+
+def _lose_right_frames(raw, keep):
+    """The right camera's video and timetable rewritten with only the frames in ``keep`` (a boolean
+    mask over its 30 Hz stamps): frames lost upstream."""
+    stamps = factory.camera_stamps(30.0, 3.0, 2_000_000)
+    factory.write_video(raw, "right", stamps[keep])
+    return stamps[keep]
+
+
+def _assert_no_stale_right_partner(result, period_ns):
+    clip = RawClip(result.clip_dir)
+    assert len(clip) > 0
+    for index in clip.indices:
+        images = clip.time_syn(index)["images"]
+        assert abs(images["right"] - images["left"]) <= period_ns / 2, f"frame {index}"
+    assert errors(validate_clip(result.clip_dir)) == []
+
+
+def test_right_camera_that_lost_90_percent_of_its_frames_gives_no_stale_pair(tmp_path):
+    """The tolerance comes from the camera's nominal rate (its shortest common frame interval), not
+    from the median interval of a log that lost frames (which would allow partners 150 ms away)."""
+    raw = factory.make_raw_log(tmp_path, duration_s=3.0)
+    keep = np.random.default_rng(7).random(90) < 0.1
+    kept = _lose_right_frames(raw, keep)
+    assert np.any(np.diff(kept) < 40_000_000), "the seed must leave one pair of consecutive frames"
+    assert np.median(np.diff(kept)) > 200_000_000  # the median period is many frames long
+    result, _ = _run(raw, tmp_path)
+    period_ns = 1e9 / 30
+    assert result.report["image_tolerance_ms"]["right"] == pytest.approx(period_ns / 2e6 + 5, abs=0.1)
+    _assert_no_stale_right_partner(result, period_ns)
+    skipped = result.report["skipped_without_camera_frame"]["right"]
+    assert skipped >= 0.8 * (skipped + len(RawClip(result.clip_dir)))  # only frames with a partner
+
+
+def test_camera_rate_option_sets_the_nominal_period(tmp_path):
+    """Every tenth frame kept: the log alone cannot show the rate, --camera-rate-hz gives it."""
+    raw = factory.make_raw_log(tmp_path, duration_s=3.0)
+    _lose_right_frames(raw, np.arange(90) % 10 == 0)
+    result, _ = _run(raw, tmp_path, camera_rates_hz=(("right", 30.0),))
+    _assert_no_stale_right_partner(result, 1e9 / 30)
+    with pytest.raises(MatchError, match="camera-rate-hz"):
+        _run(raw, tmp_path / "bad", camera_rates_hz=(("right", 0.0),))

@@ -112,3 +112,15 @@ def test_overlap():
 def test_median_period():
     assert matching.median_period_ns(np.array([0, 10, 20, 31])) == 10
     assert matching.median_period_ns(np.array([0])) is None
+
+
+def test_nominal_period_ignores_lost_frames_and_jitter():
+    period = 16_666_667
+    stamps = np.round(np.arange(600) * period).astype(np.int64)
+    keep = np.random.default_rng(3).random(600) < 0.1  # 90 % lost
+    assert matching.median_period_ns(stamps[keep]) > 5 * period
+    assert abs(matching.nominal_period_ns(stamps[keep]) - period) < 1000
+    jittered = stamps + np.random.default_rng(4).integers(-500_000, 500_000, 600)
+    assert abs(matching.nominal_period_ns(jittered) - period) < 200_000
+    assert matching.nominal_period_ns(np.array([5])) is None
+    assert matching.nominal_period_ns(np.array([5, 5])) is None

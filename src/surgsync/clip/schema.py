@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import enum
 import math
-from typing import Any, Dict, Iterable, Mapping, Optional, Sequence
+from typing import Any, Dict, Iterable, Mapping, Optional, Sequence, Tuple
 
 from .errors import ClipFormatError
 
@@ -59,6 +59,17 @@ def image_folder(stream: str, variant: Variant) -> str:
     if stream == "side":
         return "image/side" if variant is Variant.ONLINE else "image/side1"
     return f"image/{stream}"
+
+
+def frame_folders(variant: Variant) -> Tuple[str, ...]:
+    """Every folder a frame of ``variant`` can have a file in, the optional gesture folder aside:
+    FRAME_FOLDERS, then the side camera's and kinematic/PSM3 (there only when recorded)."""
+    return FRAME_FOLDERS + (image_folder("side", variant), "kinematic/PSM3")
+
+
+def frame_file_suffix(folder: str) -> str:
+    """A per-frame folder's file suffix: ``.png`` under image/, ``.json`` elsewhere."""
+    return ".png" if folder.startswith("image/") else ".json"
 
 
 # --- stamps -----------------------------------------------------------------------------------

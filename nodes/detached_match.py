@@ -35,6 +35,10 @@ def parse_args(argv):
                         help="farthest apart the two samples interpolated at a frame may be (without "
                              "interpolation: the closest at most half of it away); else the topic is "
                              "absent from that frame (default %(default)s)")
+    parser.add_argument("--latency-ms", action="append", default=[], metavar="CAMERA=MS",
+                        help="a camera's capture latency (header stamp - capture time), repeatable; "
+                             "default: the raw log's (the logger's *_latency_ms / latency_file), else 0 "
+                             "(uncalibrated, noted)")
     parser.add_argument("--workers", type=int, default=defaults.workers, help="PNG encoder processes")
     parser.add_argument("--png-compression", type=int, default=defaults.png_compression, choices=range(10),
                         metavar="0-9", help="PNG compression level (1: fast)")
@@ -42,17 +46,18 @@ def parse_args(argv):
     return parser.parse_args(argv)
 
 
-def parse_camera_rates(values):
-    rates = []
+def parse_camera_values(values, flag, unit):
+    """CAMERA=NUMBER arguments -> ((camera, number), ...); a malformed one ends the program."""
+    pairs = []
     for value in values:
-        name, sep, rate = value.partition("=")
+        name, sep, number = value.partition("=")
         try:
-            rates.append((name, float(rate)))
+            pairs.append((name, float(number)))
         except ValueError:
             sep = ""
         if not sep or not name:
-            sys.exit(f"detached_match.py: --camera-rate-hz takes CAMERA=HZ, got {value!r}")
-    return tuple(rates)
+            sys.exit(f"detached_match.py: {flag} takes CAMERA={unit}, got {value!r}")
+    return tuple(pairs)
 
 
 def main(argv=None) -> int:
@@ -63,7 +68,8 @@ def main(argv=None) -> int:
     options = MatchOptions(fps=args.fps, k=args.k, interpolate=args.interpolate, workers=args.workers,
                            png_compression=args.png_compression, image_tolerance_ms=args.image_tolerance_ms,
                            kinematic_max_gap_ms=args.kinematic_max_gap_ms,
-                           camera_rates_hz=parse_camera_rates(args.camera_rate_hz))
+                           camera_rates_hz=parse_camera_values(args.camera_rate_hz, "--camera-rate-hz", "HZ"),
+                           latency_ms=parse_camera_values(args.latency_ms, "--latency-ms", "MS"))
     bar = None
 
     def progress(done, total):

@@ -67,6 +67,7 @@ class MatchOptions:
     png_compression: int = 1
     image_tolerance_ms: Optional[float] = None  # None: half each camera's nominal period + margin
     camera_rates_hz: Tuple[Tuple[str, float], ...] = ()  # (camera, Hz): nominal rates, else estimated
+    latency_ms: Tuple[Tuple[str, float], ...] = ()  # (camera, ms): capture latency, else the raw log's
     kinematic_max_gap_ms: float = DEFAULT_KINEMATIC_MAX_GAP_MS
 
     def check(self) -> None:
@@ -78,6 +79,10 @@ class MatchOptions:
             raise MatchError(f"--interpolate must be one of {INTERPOLATIONS}, got {self.interpolate!r}")
         if self.workers < 1:
             raise MatchError(f"--workers must be at least 1, got {self.workers}")
+        for name, latency_ms in self.latency_ms:
+            if not (math.isfinite(latency_ms) and abs(latency_ms) <= schema.STAMP_WINDOW_NS / 1e6):
+                raise MatchError(f"--latency-ms {name}= must be a number of at most "
+                                 f"{schema.STAMP_WINDOW_NS // 1_000_000} ms, got {latency_ms}")
         for name, rate_hz in self.camera_rates_hz:
             if not (rate_hz > 0 and math.isfinite(rate_hz)):
                 raise MatchError(f"--camera-rate-hz {name}= must be a positive number of Hz, got {rate_hz}")
@@ -92,7 +97,7 @@ class MatchOptions:
         """What must agree for a re-run to resume a clip (workers and compression may change)."""
         return {"fps": self.fps, "k": self.k, "interpolate": self.interpolate,
                 "image_tolerance_ms": self.image_tolerance_ms, "kinematic_max_gap_ms": self.kinematic_max_gap_ms,
-                "camera_rates_hz": dict(self.camera_rates_hz)}
+                "camera_rates_hz": dict(self.camera_rates_hz), "latency_ms": dict(self.latency_ms)}
 
 
 # --- planning (pure) ---------------------------------------------------------------------------
@@ -312,7 +317,13 @@ def frame_records(recording: RawRecording, frame: FramePlan, rates_hz: Dict[str,
                 if len(match.k_closest_ns) > 1:
                     extra_k.setdefault(arm, {})[topic] = [schema.stamp_to_dict(s) for s in match.k_closest_ns]
         kinematics[arm] = schema.kinematic_record(arm, topics, rates_hz.get(arm))
+    # Image stamps in the clip are capture times (header stamp - camera latency); the header
+    # stamps as received stay beside them.
+    header_stamps = {name: schema.stamp_to_dict(stamp + recording.cameras[name].latency_ns)
+                     for name, stamp in frame.frame_stamps_ns.items()}
     extra = {"reference_grid_ns": frame.grid_ns,
+             "image_header_stamps": header_stamps,
+             "camera_latency_ms": {name: recording.cameras[name].latency_ns / 1e6 for name in frame.frame_stamps_ns},
              "contact_stamps": {arm: schema.stamp_to_dict(s) for arm, s in frame.contact_stamps_ns.items()}}
     if extra_interp:
         extra["interpolation"] = extra_interp
@@ -474,7 +485,7 @@ def run_match(raw_dir, data_root, options: MatchOptions,
     options.check()
     started = time.monotonic()
     raw_dir = pathlib.Path(raw_dir)
-    recording = RawRecording.open(raw_dir)
+    recording = RawRecording.open(raw_dir, latency_ms=dict(options.latency_ms))
     for note in recording.notes:
         log(f"note: {note}")
     for stream_id in recording.empty_streams:
@@ -555,6 +566,8 @@ def run_match(raw_dir, data_root, options: MatchOptions,
         "skipped_without_camera_frame": plan.skipped_without_camera,
         "image_tolerance_ms": {name: ns / 1e6 for name, ns in plan.image_tolerances_ns.items()},
         "kinematic_max_gap_ms": options.kinematic_max_gap_ms,
+        "camera_latency_ms": {name: {"latency_ms": camera.latency_ns / 1e6, "source": camera.latency_source}
+                              for name, camera in recording.cameras.items()},
         "frames_without_stream": {name: count for name, count in absent.items() if count},
         "window": {"start_ns": plan.start_ns, "end_ns": plan.end_ns, "duration_s": recorded_s},
         "cut": recording.notes, "clean_stop": recording.clean_stop, "empty_streams": recording.empty_streams,

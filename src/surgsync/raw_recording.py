@@ -9,8 +9,9 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 import pathlib
-from typing import Dict, List
+from typing import Dict, List, Mapping, Optional
 
 import cv2
 import numpy as np
@@ -32,6 +33,10 @@ MAX_DROPPED_FRACTION = 0.05
 MAX_DROPPED_SAMPLES_ANYWAY = 10
 
 
+#: latency_source of a camera with no latency in the raw log nor on the command line.
+UNCALIBRATED = "uncalibrated"
+
+
 @dataclasses.dataclass(frozen=True)
 class CameraStream:
     name: str  # clip stream name: left, right, side
@@ -39,9 +44,19 @@ class CameraStream:
     video_path: pathlib.Path
     codec: str
     timetable: Timetable  # cut to the frames the video really holds
+    latency_ns: int = 0  # the camera's capture latency: header stamp - capture time
+    latency_source: str = UNCALIBRATED  # where latency_ns came from
 
     @property
     def stamps_ns(self) -> np.ndarray:
+        """Capture times: the header stamps less the camera's latency (what matching uses)."""
+        if not self.latency_ns:
+            return self.timetable.stamps_ns
+        return self.timetable.stamps_ns - np.int64(self.latency_ns)
+
+    @property
+    def header_stamps_ns(self) -> np.ndarray:
+        """The frames' header stamps as received (the timetable's)."""
         return self.timetable.stamps_ns
 
 
@@ -69,7 +84,9 @@ class RawRecording:
     empty_streams: List[str]  # listed streams that recorded nothing
 
     @classmethod
-    def open(cls, raw_dir) -> "RawRecording":
+    def open(cls, raw_dir, latency_ms: Optional[Mapping[str, float]] = None) -> "RawRecording":
+        """latency_ms: camera -> capture latency overriding the raw log's (detached_match
+        --latency-ms); a camera in neither is taken as 0 ms, uncalibrated (noted)."""
         path = pathlib.Path(raw_dir)
         if not path.is_dir():
             raise RawLogError(f"{path}: no such raw log folder")
@@ -102,7 +119,30 @@ class RawRecording:
         if "left" not in recording.cameras:
             raise RawLogError(f"{path}: the left camera recorded no frames; it is the reference clock, "
                               "nothing can be matched")
+        recording._apply_latencies(latency_ms or {})
         return recording
+
+    def _apply_latencies(self, override_ms: Mapping[str, float]) -> None:
+        unknown = sorted(set(override_ms) - set(self.cameras))
+        if unknown:
+            raise RawLogError(f"latency given for camera(s) {', '.join(unknown)} that the raw log does not "
+                              f"hold (cameras: {', '.join(sorted(self.cameras))})")
+        uncalibrated = []
+        for name, camera in self.cameras.items():
+            if name in override_ms:
+                latency_ms, source = float(override_ms[name]), "--latency-ms"
+            else:
+                latency_ms, source = camera.latency_ns / 1e6, camera.latency_source
+            if not math.isfinite(latency_ms):
+                raise RawLogError(f"camera {name}: latency {latency_ms} ms is not a number")
+            self.cameras[name] = dataclasses.replace(camera, latency_ns=int(round(latency_ms * 1e6)),
+                                                     latency_source=source)
+            if source == UNCALIBRATED:
+                uncalibrated.append(name)
+        if uncalibrated:
+            self.notes.append(f"camera latency uncalibrated for {', '.join(uncalibrated)}: taken as 0 ms, so "
+                              "images are matched at their header stamps (arrival, not capture); calibrate "
+                              "with latency_probe.py or pass --latency-ms CAMERA=MS")
 
     def _add_camera(self, entry: dict) -> None:
         name = entry["clip_topic"]
@@ -127,8 +167,13 @@ class RawRecording:
             self.empty_streams.append(entry["id"])
             return
         _check_monotonic(timetable.stamps_ns, str(timetable_path))
-        self.cameras[name] = CameraStream(name=name, topic=entry["topic"], video_path=video_path,
-                                          codec=entry["codec"], timetable=timetable)
+        latency_ms = entry.get("latency_ms")
+        if latency_ms is not None and not isinstance(latency_ms, (int, float)):
+            raise RawLogError(f"stream {entry['id']}: latency_ms {latency_ms!r} is not a number")
+        self.cameras[name] = CameraStream(
+            name=name, topic=entry["topic"], video_path=video_path, codec=entry["codec"], timetable=timetable,
+            latency_ns=int(round(float(latency_ms or 0.0) * 1e6)),
+            latency_source=str(entry.get("latency_source", "raw log")) if latency_ms is not None else UNCALIBRATED)
 
     def _check_video(self, codec: str, video_path: pathlib.Path, timetable: Timetable) -> Timetable:
         """The timetable cut to the frames the video holds; a mismatch after a clean stop is an error."""

@@ -419,3 +419,47 @@ def test_camera_rate_option_sets_the_nominal_period(tmp_path):
     _assert_no_stale_right_partner(result, 1e9 / 30)
     with pytest.raises(MatchError, match="camera-rate-hz"):
         _run(raw, tmp_path / "bad", camera_rates_hz=(("right", 0.0),))
+
+
+def _set_manifest_latency(raw, latencies_ms):
+    path = raw / "meta" / "streams.json"
+    manifest = _json(path)
+    for entry in manifest["streams"]:
+        if entry["id"] in latencies_ms:
+            entry["latency_ms"] = latencies_ms[entry["id"]]
+            entry["latency_source"] = "config"
+    path.write_text(json.dumps(manifest))
+
+
+def test_camera_latency_from_the_raw_log_is_removed_and_the_header_stamps_kept(tmp_path):
+    """Clip image stamps are capture times (header - latency); kinematics are matched to them."""
+    raw = factory.make_raw_log(tmp_path, side=False)
+    _set_manifest_latency(raw, {"left": 30.0, "right": 30.0})
+    result, lines = _run(raw, tmp_path)
+    assert result.report["camera_latency_ms"]["left"] == {"latency_ms": 30.0, "source": "config"}
+    assert not any("uncalibrated" in line for line in lines)
+    clip = RawClip(result.clip_dir)
+    header_left = set(_json(raw / "meta" / "left_timetable.json")[i]["timestamp_ns"] for i in range(30))
+    for index in clip.indices:
+        time_syn = clip.time_syn(index)
+        left = time_syn["images"]["left"]
+        header = time_syn["raw"]["image_header_stamps"]["left"]
+        assert header["sec"] * 1_000_000_000 + header["nsec"] == left + 30_000_000
+        assert left + 30_000_000 in header_left
+        assert time_syn["raw"]["camera_latency_ms"] == {"left": 30.0, "right": 30.0}
+        # kinematics interpolated at the capture time: exact for the factory's linear motion
+        values = clip.kinematics("PSM1", index)["arm"]["measured_data"]["measured_js"]["position"]
+        assert values[0] == pytest.approx(factory.joint_value("PSM1", 0, left), abs=1e-9)
+    assert errors(validate_clip(result.clip_dir)) == []
+
+
+def test_latency_option_overrides_and_uncalibrated_cameras_are_noted(tmp_path):
+    raw = factory.make_raw_log(tmp_path, side=False)
+    result, lines = _run(raw, tmp_path, latency_ms=(("left", 12.5),))
+    assert result.report["camera_latency_ms"]["left"] == {"latency_ms": 12.5, "source": "--latency-ms"}
+    assert result.report["camera_latency_ms"]["right"]["source"] == "uncalibrated"
+    assert any(line.startswith("note: camera latency uncalibrated for right") for line in lines)
+    with pytest.raises(RawLogError, match="side"):
+        _run(raw, tmp_path / "other", latency_ms=(("side", 5.0),))
+    with pytest.raises(MatchError, match="latency-ms"):
+        _run(raw, tmp_path / "nan", latency_ms=(("left", float("nan")),))

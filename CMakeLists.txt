@@ -9,15 +9,19 @@ endif()
 add_compile_options(-Wall -Wextra)
 
 find_package(catkin REQUIRED COMPONENTS
-  roscpp rospy std_msgs std_srvs sensor_msgs geometry_msgs message_filters cv_bridge)
+  roscpp rospy std_msgs std_srvs sensor_msgs geometry_msgs cv_bridge message_generation)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs videoio)
 find_package(Threads REQUIRED)
 
 catkin_python_setup()
 
+# The live synchronized packets of the online recorder (~synced): msg/*.msg, for C++ and Python.
+add_message_files(FILES ArmSample.msg ContactState.msg SyncedImage.msg SyncedFrame.msg)
+generate_messages(DEPENDENCIES std_msgs sensor_msgs geometry_msgs)
+
 catkin_package(
   INCLUDE_DIRS include
-  CATKIN_DEPENDS roscpp std_msgs std_srvs sensor_msgs geometry_msgs cv_bridge)
+  CATKIN_DEPENDS roscpp std_msgs std_srvs sensor_msgs geometry_msgs cv_bridge message_runtime)
 
 include_directories(include ${catkin_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS})
 
@@ -27,6 +31,8 @@ include_directories(include ${catkin_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS})
 if(NOT DEFINED SURGSYNC_COMPONENTS)
   set(SURGSYNC_COMPONENTS sim recorder_common online_recorder raw_logger nodelets)
 endif()
+# The fast PNG encoder: a shared library, also loaded by the Python clip writer (ctypes).
+include(cmake/png.cmake)
 foreach(component ${SURGSYNC_COMPONENTS})
   include(cmake/${component}.cmake)
 endforeach()

@@ -11,6 +11,9 @@
   <license>MIT</license>
 
   <buildtool_depend>catkin</buildtool_depend>
+  <!-- msg/: the live synchronized packets (~synced) -->
+  <build_depend>message_generation</build_depend>
+  <exec_depend>message_runtime</exec_depend>
 
   <depend>roscpp</depend>
   <depend>rospy</depend>
@@ -18,7 +21,6 @@
   <depend>std_srvs</depend>
   <depend>sensor_msgs</depend>
   <depend>geometry_msgs</depend>
-  <depend>message_filters</depend>
   <depend>cv_bridge</depend>
   <depend>libopencv-dev</depend>
   <depend>roslib</depend>
@@ -27,6 +29,9 @@
   <depend>hdf5</depend>
   <depend>nodelet</depend>
   <depend>pluginlib</depend>
+  <!-- recorders: JSON files, PNG deflate/CRC (deps/debian-packages.txt is the install list) -->
+  <build_depend>nlohmann-json-dev</build_depend>
+  <depend>libdeflate-dev</depend>
 
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-opencv</exec_depend>
@@ -45,6 +50,7 @@
   <test_depend>rostest</test_depend>
   <test_depend>gtest</test_depend>
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-hypothesis</test_depend>
 
   <export>
     <nodelet plugin="${prefix}/nodelet_plugins.xml"/>

@@ -67,7 +67,7 @@ def main():
         time.sleep(5.0)
         recorder = start([executable("online_recorder"), "__name:=online_recorder", f"_data_root:={work / 'clips'}",
                           f"_duration:={args.duration}", "_side_camera:=true", "_contact:=false",
-                          f"_png_compression:={args.png_compression}", "_writer_threads:=1"], "recorder.log")
+                          "_png_encoder:=opencv", f"_png_compression:={args.png_compression}", "_writer_threads:=1"], "recorder.log")
         started = time.monotonic()
         next_print = started + args.every
         print(f"reliability_memory_bench: {args.width}x{args.height}, PNG level {args.png_compression}, 1 writer, "

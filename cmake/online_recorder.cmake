@@ -11,12 +11,13 @@ add_library(surgsync_online
   src/online/latency_stats.cpp
   src/online/online_config.cpp
   src/online/online_recorder.cpp
+  src/online/png_effort_control.cpp
   src/online/png_encoder.cpp
   src/online/recording_report.cpp)
 target_include_directories(surgsync_online PUBLIC ${LIBDEFLATE_INCLUDE_DIR} ${HDF5_INCLUDE_DIRS})
 target_compile_definitions(surgsync_online PRIVATE SURGSYNC_VERSION="${surgsync_VERSION}")
-target_link_libraries(surgsync_online PUBLIC surgsync_recorder_common ${LIBDEFLATE_LIBRARY}
-  ${HDF5_C_LIBRARIES})
+target_link_libraries(surgsync_online PUBLIC surgsync_recorder_common surgsync_png
+  ${LIBDEFLATE_LIBRARY} ${HDF5_C_LIBRARIES})
 
 add_executable(online_recorder nodes/online_recorder.cpp)
 target_link_libraries(online_recorder surgsync_online)
@@ -38,7 +39,8 @@ if(CATKIN_ENABLE_TESTING)
   catkin_add_gtest(test_online_recorder
     test/gtest/test_online_sync_policy.cpp
     test/gtest/test_online_packet_queue.cpp
-    test/gtest/test_online_clip.cpp)
+    test/gtest/test_online_clip.cpp
+    test/gtest/test_png_effort_control.cpp)
   if(TARGET test_online_recorder)
     target_link_libraries(test_online_recorder surgsync_online GTest::gtest_main)
   endif()

@@ -8,8 +8,10 @@ buffer_span: 1.0          # s of stamps kept per stream (1 kHz kinematics: ~1000
 max_stamp_lead_ms: 500.0  # a sample stamped further ahead of its arrival time is a clock jump: never used, counted
 queue_size: 16            # matched packets waiting for the writers; when full the oldest is dropped (counted)
 writer_threads: 4         # PNG/JSON writer threads
-png_compression: 1        # 0 (stored: fastest, 3x larger) .. 9 (smallest, slowest)
-png_encoder: libdeflate   # libdeflate (fast, default) | opencv (cv::imencode, 3-4x slower)
+png_encoder: fast         # fast (surgsync's own, default: 8 ms per 1080p frame) | libdeflate (30 ms) | opencv (cv::imencode, ~130 ms)
+png_effort: 2             # fast encoder: 2 best filter per row (ratio ~3.3) | 1 Up filter (~2.9, 1.5x faster) | 0 stored (ratio 1, 4x faster)
+adaptive_png_effort: true # fast encoder: while the writer queue is over half full, lower the effort one step (counted in the report); raise it back once it drains
+png_compression: 1        # libdeflate / opencv only: zlib level 0 (stored) .. 9 (smallest, slowest)
 dataset: online           # clips go to <data_root>/<dataset>/<n>/; must start with "online"
 hdf5: false               # also write <clip>/clip.h5 with the same content (after the clip is finished)
 status_period: 1.0        # s between live status lines

@@ -6,6 +6,8 @@ source "$(dirname "$0")/common.sh"
 surgsync_source_ws || exit 1
 # rostest's masters and the nodes of every test listen on loopback only.
 export ROS_IP=127.0.0.1
+# The Python tests of native code (the PNG encoder library) fail rather than skip when it is missing.
+export SURGSYNC_REQUIRE_NATIVE=1
 results="${SURGSYNC_WS}/build/test_results/surgsync"
 rm -rf "${results}"
 mkdir -p "${results}"

@@ -44,7 +44,10 @@ std::string validateOnlineConfig(const OnlineRecorderConfig& c) {
   }
   PngBackend backend;
   if (!parsePngBackend(c.png_encoder, &backend)) {
-    return "~png_encoder '" + c.png_encoder + "' is not one of libdeflate | opencv";
+    return "~png_encoder '" + c.png_encoder + "' is not one of fast | libdeflate | opencv";
+  }
+  if (c.png_effort < 0 || c.png_effort > 2) {
+    return "~png_effort must be in 0..2 (0: stored, 1: fast, 2: best; the fast encoder)";
   }
   if (c.dataset.rfind("online", 0) != 0 || c.dataset.find('/') != std::string::npos) {
     return "~dataset '" + c.dataset + "' must be a folder name starting with 'online'";
@@ -67,6 +70,8 @@ bool readOnlineConfig(const ros::NodeHandle& nh, OnlineRecorderConfig* config,
   nh.param<int>("writer_threads", c.writer_threads, c.writer_threads);
   nh.param<int>("png_compression", c.png_compression, c.png_compression);
   nh.param<std::string>("png_encoder", c.png_encoder, c.png_encoder);
+  nh.param<int>("png_effort", c.png_effort, c.png_effort);
+  nh.param<bool>("adaptive_png_effort", c.adaptive_png_effort, c.adaptive_png_effort);
   nh.param<std::string>("dataset", c.dataset, c.dataset);
   nh.param<bool>("hdf5", c.hdf5, c.hdf5);
   nh.param<double>("status_period", c.status_period_s, c.status_period_s);

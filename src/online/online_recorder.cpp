@@ -86,6 +86,12 @@ bool OnlineRecorder::configure() {
                                      recorder::msToNs(config_.arrival_wait_ms),
                                      recorder::msToNs(config_.max_stamp_lead_ms));
   queue_ = std::make_unique<PacketQueue<Packet>>(static_cast<size_t>(config_.queue_size));
+  PngBackend backend = PngBackend::kFast;
+  parsePngBackend(config_.png_encoder, &backend);
+  if (backend == PngBackend::kFast) {
+    png_effort_ = std::make_unique<PngEffortControl>(config_.png_effort, config_.adaptive_png_effort,
+                                                     queue_->capacity());
+  }
   // Write the effective defaults back so `rosparam get` shows what is used.
   private_nh_.setParam("tolerance_ms", config_.tolerance_ms);
   private_nh_.setParam("writer_threads", config_.writer_threads);
@@ -275,10 +281,19 @@ void OnlineRecorder::emit(std::vector<Policy::Match>&& matches) {
 }
 
 void OnlineRecorder::writerLoop() {
-  PngBackend backend = PngBackend::kLibdeflate;
+  PngBackend backend = PngBackend::kFast;
   parsePngBackend(config_.png_encoder, &backend);
-  PngEncoder encoder(backend, config_.png_compression);
+  PngEncoder encoder(backend, png_effort_ ? config_.png_effort : config_.png_compression);
   while (std::optional<Packet> packet = queue_->pop()) {
+    if (png_effort_) {
+      const int before = png_effort_->current();
+      encoder.setLevel(png_effort_->effortFor(queue_->size()));
+      if (encoder.level() < before) {
+        ROS_WARN_THROTTLE(2.0, "online_recorder: writers behind (queue %zu/%zu): PNG effort lowered "
+                          "to %d (larger files, no packet dropped; counted)", queue_->size(),
+                          queue_->capacity(), encoder.level());
+      }
+    }
     NonFiniteCounter non_finite;
     uint64_t bytes = 0;
     std::string error;
@@ -299,6 +314,7 @@ void OnlineRecorder::writerLoop() {
     bytes_written_ += bytes;
     non_finite_values_ += non_finite.count;
     if (ok) {
+      if (png_effort_) png_effort_->countWritten(encoder.level());
       written_[packet->seq] = std::move(stamps);
     } else {
       ++write_failures_;
@@ -532,10 +548,21 @@ nlohmann::json OnlineRecorder::buildReport(const std::string& stop_reason, bool 
       {"max_stamp_lead_ms", c.max_stamp_lead_ms},
       {"queue_size", c.queue_size},
       {"writer_threads", c.writer_threads},
-      {"png_compression", c.png_compression},
       {"png_encoder", c.png_encoder},
+      {"png_effort", c.png_effort},
+      {"adaptive_png_effort", c.adaptive_png_effort},
+      {"png_compression", c.png_compression},
       {"hdf5", c.hdf5},
   };
+  json png = {{"encoder", c.png_encoder}};
+  if (png_effort_) {
+    const PngEffortControl::Stats effort = png_effort_->stats();
+    png["effort_lowered"] = effort.lowered;
+    png["effort_raised"] = effort.raised;
+    png["packets_at_effort"] = {{"0", effort.written_at_effort[0]},
+                                {"1", effort.written_at_effort[1]},
+                                {"2", effort.written_at_effort[2]}};
+  }
   json versions = {{"surgsync", SURGSYNC_VERSION},
                    {"roscpp", std::to_string(ROS_VERSION_MAJOR) + "." +
                                   std::to_string(ROS_VERSION_MINOR) + "." +
@@ -602,6 +629,8 @@ nlohmann::json OnlineRecorder::buildReport(const std::string& stop_reason, bool 
       {"queued_at_stop", queued_at_stop_},
       {"frames", frames.size()},
       {"bytes_written", bytes_written_},
+      {"disk_mb_per_s", wall_s > 0 ? static_cast<double>(bytes_written_) / 1e6 / wall_s : 0.0},
+      {"png", png},
       {"non_finite_values_written_as_0", non_finite_values_},
       {"drops",
        {{"match_total", stats.dropped},

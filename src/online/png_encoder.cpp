@@ -2,6 +2,8 @@
 
 #include <libdeflate.h>
 
+#include "surgsync/png/fast_png.h"
+
 #include <cstring>
 
 #include <opencv2/imgcodecs.hpp>
@@ -32,7 +34,9 @@ constexpr uint8_t kFilterUp = 2;  // each byte minus the byte above: cheap and c
 }  // namespace
 
 bool parsePngBackend(const std::string& name, PngBackend* out) {
-  if (name == "libdeflate") {
+  if (name == "fast") {
+    *out = PngBackend::kFast;
+  } else if (name == "libdeflate") {
     *out = PngBackend::kLibdeflate;
   } else if (name == "opencv") {
     *out = PngBackend::kOpenCv;
@@ -44,6 +48,7 @@ bool parsePngBackend(const std::string& name, PngBackend* out) {
 
 PngEncoder::PngEncoder(PngBackend backend, int level) : backend_(backend), level_(level) {
   if (backend_ == PngBackend::kLibdeflate) compressor_ = libdeflate_alloc_compressor(level_);
+  if (backend_ == PngBackend::kFast) fast_ = std::make_unique<png::FastPngEncoder>();
 }
 
 PngEncoder::~PngEncoder() {
@@ -54,6 +59,9 @@ bool PngEncoder::encode(const cv::Mat& bgr, std::vector<uint8_t>* out, std::stri
   if (bgr.type() != CV_8UC3 || bgr.empty()) {
     *error = "PNG encoder needs a non-empty 8-bit 3-channel image";
     return false;
+  }
+  if (backend_ == PngBackend::kFast) {
+    return fast_->encodeBgr(bgr.data, bgr.cols, bgr.rows, bgr.step[0], level_, out, error);
   }
   if (backend_ == PngBackend::kLibdeflate) return encodeLibdeflate(bgr, out, error);
   const std::vector<int> params = {cv::IMWRITE_PNG_COMPRESSION, level_};

@@ -116,7 +116,7 @@ class Resources:
     @classmethod
     def slow_writers(cls):
         cls.slow_roots = {kind: cls.work / f"slow_{kind}" for kind in ("online", "offline")}
-        own = {"online": ["_png_compression:=9", "_writer_threads:=1", "_queue_size:=16"],
+        own = {"online": ["_png_encoder:=opencv", "_png_compression:=9", "_writer_threads:=1", "_queue_size:=16"],
                "offline": ["_codec:=ffv1", "_queue_size:=30"]}
         processes = {kind: start_recorder(kind, f"{kind}_slow", root, "_contact:=false", f"_duration:={SLOW_RECORD_S}",
                                           *own[kind], log_dir=cls.work)

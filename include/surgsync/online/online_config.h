@@ -21,8 +21,10 @@ struct OnlineRecorderConfig {
   double max_stamp_lead_ms = 500.0;    // a stamp further ahead of its arrival is a clock jump
   int queue_size = 16;                 // packets waiting for the writers (1080p stereo: ~12 MB each)
   int writer_threads = 4;
-  int png_compression = 1;             // 0 (stored) .. 9
-  std::string png_encoder = "libdeflate";  // libdeflate | opencv
+  std::string png_encoder = "fast";    // fast | libdeflate | opencv
+  int png_effort = 2;                  // fast encoder: 0 (stored) .. 2 (best filter per row)
+  bool adaptive_png_effort = true;     // fast encoder: lower the effort while the queue fills
+  int png_compression = 1;             // libdeflate / opencv: zlib level 0 (stored) .. 9
   std::string dataset = "online";      // clip folder under data_root; must start with "online"
   bool hdf5 = false;                   // also write <clip>/clip.h5 (hdf5_export.h) at the end
   double status_period_s = 1.0;        // live status line on the console

@@ -25,6 +25,7 @@
 #include "surgsync/online/online_config.h"
 #include "surgsync/online/packet.h"
 #include "surgsync/online/packet_queue.h"
+#include "surgsync/online/png_effort_control.h"
 #include "surgsync/online/recording_report.h"
 #include "surgsync/recorder/recording.h"
 #include "surgsync/recorder/subscriber_set.h"
@@ -78,6 +79,7 @@ class OnlineRecorder : public recorder::Recording {
   std::unique_ptr<recorder::SubscriberSet> subscribers_;
   std::unique_ptr<ClipWriter> clip_;
   std::unique_ptr<PacketQueue<Packet>> queue_;
+  std::unique_ptr<PngEffortControl> png_effort_;  // fast encoder only
 
   mutable std::mutex policy_mutex_;
   std::unique_ptr<Policy> policy_;

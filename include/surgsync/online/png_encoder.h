@@ -1,8 +1,8 @@
 // PNG encoding of BGR frames for the clip (8-bit RGB PNG, as cv::imwrite writes a BGR Mat).
-// PNG writing dominates the writer cost. Measured on this machine, one core, a 1080p BGR frame:
-// cv::imencode level 1: 106-120 ms (any strategy); this encoder (libdeflate, "Up" row filter)
-// level 1: 33 ms at the same size (~2.2 MB), level 0 (stored): 4 ms but 6.2 MB.
-// bench/png_encode_bench (bench/png_encode_bench.cpp) reproduces the figures.
+// PNG writing dominates the writer cost. Measured on one core (AMD EPYC 2.25 GHz), a 1080p
+// simulator frame: the fast encoder (surgsync/png/fast_png.h, the default) 8.2 ms at ratio 3.35
+// (effort 2), 5.4 ms at 2.86 (effort 1), 2.1 ms stored (effort 0); libdeflate level 1 with the
+// "Up" filter 30 ms at 3.79; cv::imencode level 1 ~130 ms. bench/png_encode_bench reproduces them.
 #pragma once
 
 #include <cstdint>
@@ -13,19 +13,24 @@
 #include <opencv2/core.hpp>
 
 struct libdeflate_compressor;
+namespace surgsync {
+namespace png {
+class FastPngEncoder;
+}
+}  // namespace surgsync
 
 namespace surgsync {
 namespace online {
 
-enum class PngBackend { kLibdeflate, kOpenCv };
+enum class PngBackend { kFast, kLibdeflate, kOpenCv };
 
-// Parses "libdeflate" / "opencv"; false for anything else.
+// Parses "fast" / "libdeflate" / "opencv"; false for anything else.
 bool parsePngBackend(const std::string& name, PngBackend* out);
 
 // Not thread-safe: one encoder per writer thread.
 class PngEncoder {
  public:
-  // level: 0 (stored, fastest, largest) .. 9 (smallest).
+  // level: the fast backend's effort 0 (stored) .. 2 (best); the others' zlib level 0 .. 9.
   PngEncoder(PngBackend backend, int level);
   ~PngEncoder();
   PngEncoder(const PngEncoder&) = delete;
@@ -33,6 +38,10 @@ class PngEncoder {
 
   // Encodes a CV_8UC3 BGR image into `out`. Returns false with a reason.
   bool encode(const cv::Mat& bgr, std::vector<uint8_t>* out, std::string* error);
+  // The fast backend's effort for the next frames (a writer that falls behind lowers it).
+  void setLevel(int level) { level_ = level; }
+  int level() const { return level_; }
+  PngBackend backend() const { return backend_; }
 
  private:
   bool encodeLibdeflate(const cv::Mat& bgr, std::vector<uint8_t>* out, std::string* error);
@@ -40,6 +49,7 @@ class PngEncoder {
   PngBackend backend_;
   int level_;
   ::libdeflate_compressor* compressor_ = nullptr;
+  std::unique_ptr<png::FastPngEncoder> fast_;
   std::vector<uint8_t> filtered_;  // reused scanline buffer
   std::vector<uint8_t> deflated_;
 };

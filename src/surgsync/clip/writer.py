@@ -1,15 +1,17 @@
 """Write a clip in the raw clip format: claims a fresh clip index, writes each file atomically."""
 from __future__ import annotations
 
+import logging
 import os
 import pathlib
 import shutil
+import threading
 from typing import Any, Mapping, Optional, Sequence
 
 import cv2
 import numpy as np
 
-from . import schema
+from . import png_codec, schema
 from .calibration import CameraCalibration, dump_camera_yaml, stereo_params_dict
 from .errors import ClipExistsError, ClipFormatError
 from .io import atomic_write_bytes, atomic_write_json, atomic_write_text
@@ -34,10 +36,41 @@ def next_clip_dir(data_root, dataset: str) -> pathlib.Path:
             index += 1
 
 
-def encode_png(image: np.ndarray, compression: int = 1) -> bytes:
-    """8-bit, 3-channel BGR PNG, as the format requires."""
+log = logging.getLogger("surgsync.clip")
+_fallback_lock = threading.Lock()
+_fallback_logged = False
+
+
+def _log_fallback_once(reason: str) -> None:
+    global _fallback_logged
+    with _fallback_lock:
+        if _fallback_logged:
+            return
+        _fallback_logged = True
+    log.warning("fast PNG encoder unavailable, falling back to cv2.imencode (several times slower): %s",
+                reason)
+
+
+def encode_png(image: np.ndarray, compression: int = 1, effort: Optional[int] = None) -> bytes:
+    """8-bit, 3-channel BGR PNG, as the format requires.
+
+    Uses the native encoder (``png_codec``, ``effort`` 0 stored / 1 fast / 2 best; by default 0
+    when ``compression`` is 0, else 2) and falls back to ``cv2.imencode`` at zlib level
+    ``compression`` only when the library is not found (logged once, with the reason).
+    """
     if image.dtype != np.uint8 or image.ndim != 3 or image.shape[2] != 3:
         raise ClipFormatError(f"images must be 8-bit 3-channel BGR, got {image.dtype} {image.shape}")
+    if effort is None:
+        effort = png_codec.EFFORT_STORED if int(compression) == 0 else png_codec.DEFAULT_EFFORT
+    if effort not in (png_codec.EFFORT_STORED, png_codec.EFFORT_FAST, png_codec.EFFORT_BEST):
+        raise ClipFormatError(f"PNG effort must be 0 (stored), 1 (fast) or 2 (best), got {effort}")
+    reason = png_codec.unavailable_reason()
+    if reason is None:
+        try:
+            return png_codec.encode_png_bgr(image, effort)
+        except png_codec.PngEncodeError as err:
+            raise ClipFormatError(f"PNG encoding failed: {err}") from err
+    _log_fallback_once(reason)
     ok, buffer = cv2.imencode(".png", image, [cv2.IMWRITE_PNG_COMPRESSION, int(compression)])
     if not ok:
         raise ClipFormatError("PNG encoding failed")
@@ -52,10 +85,11 @@ class ClipWriter:
     """
 
     def __init__(self, clip_dir, variant: Optional[schema.Variant] = None, png_compression: int = 1,
-                 resume: bool = False):
+                 resume: bool = False, png_effort: Optional[int] = None):
         self.path = pathlib.Path(clip_dir)
         self.variant = variant or schema.Variant.from_dataset_name(self.path.parent.name)
         self.png_compression = png_compression
+        self.png_effort = png_effort  # None: encode_png's default for png_compression
         self.path.mkdir(parents=True, exist_ok=True)
         in_progress = (self.path / schema.IN_PROGRESS_MARKER).exists()
         has_content = any(self.path.iterdir())
@@ -84,8 +118,9 @@ class ClipWriter:
 
     def write_image(self, stream: str, index: int, image: np.ndarray,
                     png_bytes: Optional[bytes] = None) -> None:
-        data = png_bytes if png_bytes is not None else encode_png(image, self.png_compression)
-        atomic_write_bytes(self._file(schema.image_folder(stream, self.variant), index, ".png"), data,
+        if png_bytes is None:
+            png_bytes = encode_png(image, self.png_compression, self.png_effort)
+        atomic_write_bytes(self._file(schema.image_folder(stream, self.variant), index, ".png"), png_bytes,
                            fsync=False)
 
     def write_frame(self, index: int, kinematics: Mapping[str, list], time_syn: Mapping[str, Any],

@@ -70,4 +70,5 @@ if(CATKIN_ENABLE_TESTING)
   endif()
   add_rostest(test/rostest/sim_ground_truth.test)
   add_rostest(test/rostest/sim_faults.test)
+  add_rostest(test/rostest/latency_probe.test DEPENDENCIES camera_sim)  # latency_probe.py (needs a master) recovers camera_sim's latencies
 endif()

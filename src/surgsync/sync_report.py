@@ -78,6 +78,9 @@ class ClipStamps:
     report: Optional[Dict[str, Any]]
     #: Index gaps and left stamps going back (surgsync.clip.order): warned about, not hidden.
     order_problems: List[str] = dataclasses.field(default_factory=list)
+    #: The capture latency the recorder removed from each camera's stamps (time_syn's
+    #: camera_latency_ms); a camera not in it was matched at its header stamps (uncalibrated).
+    camera_latency_ms: Dict[str, float] = dataclasses.field(default_factory=dict)
 
 
 def _decoder() -> Optional[Callable[[np.ndarray], Optional[int]]]:
@@ -103,9 +106,12 @@ def read_clip_stamps(path, ground_truth: bool = True) -> ClipStamps:
     decode = _decoder() if ground_truth else None
     if decode is not None and _true_capture_ns(decode, clip, "left", clip.indices[0]) is None:
         decode = None  # not a simulator clip: its images carry no time code
-    left, offsets, truth = [], {}, {}
+    left, offsets, truth, latency_ms = [], {}, {}, {}
     for position, index in enumerate(clip.indices):
         parsed = clip.time_syn(index)
+        if position == 0:
+            applied = (parsed.get("raw") or {}).get("camera_latency_ms") or {}
+            latency_ms = {str(k): float(v) for k, v in applied.items() if isinstance(v, (int, float)) and v}
         left_ns = parsed["images"]["left"]
         left.append(left_ns)
         true_left_ns = _true_capture_ns(decode, clip, "left", index) if decode else None
@@ -125,7 +131,8 @@ def read_clip_stamps(path, ground_truth: bool = True) -> ClipStamps:
             report = read_json(clip.path / name)
             break
     problems = index_gap_problem(clip.indices) + stamp_order_problem(clip.indices, left)
-    return ClipStamps(clip.variant.value, np.asarray(left, dtype=np.int64), offsets, truth, report, problems)
+    return ClipStamps(clip.variant.value, np.asarray(left, dtype=np.int64), offsets, truth, report, problems,
+                      latency_ms)
 
 
 def latency_summary(offsets_ns: Sequence[int]) -> Dict[str, float]:
@@ -206,6 +213,7 @@ def report_for(clips: Sequence[ClipStamps]) -> Dict[str, Any]:
                       if any(np.ptp(c.left_ns) for c in clips) else None,
                       "per_clip": frequency},
         "drops": [drop_counts(c.report) if c.report is not None else None for c in clips],
+        "camera_latency_ms": [c.camera_latency_ms for c in clips],
     }
     if truth:
         result["ground_truth_error"] = {
@@ -296,6 +304,16 @@ def find_clip_folders(path: pathlib.Path) -> Tuple[List[pathlib.Path], bool]:
     return find_clips(path), True
 
 
+def latency_applied_line(per_clip: Sequence[Mapping[str, float]]) -> str:
+    """What camera latency the clips' stamps had removed (stamp-to-stamp latencies above are
+    between capture times where it was, between arrival stamps where it was not)."""
+    applied = sorted({f"{camera} {value:g} ms" for clip in per_clip for camera, value in clip.items()})
+    if not applied:
+        return ("camera latency: uncalibrated (image stamps are arrival times; the true error includes "
+                "each camera's capture latency: calibrate with latency_probe.py)")
+    return "camera latency removed from the image stamps: " + ", ".join(applied)
+
+
 def build_report(target, out_dir=None, plots: bool = True,
                  ground_truth: bool = True) -> Tuple[Dict[str, Any], str, pathlib.Path]:
     """Read, summarize and write the report of a clip or a data root; returns (report, text, out_dir)."""
@@ -324,6 +342,7 @@ def build_report(target, out_dir=None, plots: bool = True,
     sections = [paper_table(reports)]
     for variant, report in reports.items():
         sections.append(f"{variant}: {report['clips']} clip(s), {report['frames']} frames\n" + topic_table(report))
+        sections.append(f"{variant}: " + latency_applied_line(report["camera_latency_ms"]))
         if "ground_truth_error" in report:
             sections.append(f"{variant}: ground-truth synchronization error (simulator time code)\n"
                             + topic_table(report, "ground_truth_error"))

@@ -86,3 +86,9 @@ def test_ground_truth_can_be_left_out(tmp_path):
     clip = factory.make_sim_clip(tmp_path, frames=2)
     report, _, _ = sync_report.build_report(clip, out_dir=tmp_path / "out", plots=False, ground_truth=False)
     assert "ground_truth_error" not in report["variants"]["online"]
+
+
+def test_the_applied_camera_latency_is_stated():
+    assert sync_report.latency_applied_line([{}, {}]).startswith("camera latency: uncalibrated")
+    line = sync_report.latency_applied_line([{"left": 35.0, "right": 35.0}, {"left": 35.0, "side": 70.5}])
+    assert line == "camera latency removed from the image stamps: left 35 ms, right 35 ms, side 70.5 ms"

@@ -13,7 +13,10 @@ add_library(surgsync_online
   src/online/online_recorder.cpp
   src/online/png_effort_control.cpp
   src/online/png_encoder.cpp
-  src/online/recording_report.cpp)
+  src/online/recording_report.cpp
+  src/online/synced_frame.cpp
+  src/online/synced_publisher.cpp)
+add_dependencies(surgsync_online ${PROJECT_NAME}_generate_messages_cpp)
 target_include_directories(surgsync_online PUBLIC ${LIBDEFLATE_INCLUDE_DIR} ${HDF5_INCLUDE_DIRS})
 target_compile_definitions(surgsync_online PRIVATE SURGSYNC_VERSION="${surgsync_VERSION}")
 target_link_libraries(surgsync_online PUBLIC surgsync_recorder_common surgsync_png
@@ -48,6 +51,8 @@ if(CATKIN_ENABLE_TESTING)
   find_package(rostest REQUIRED)
   add_rostest(test/rostest/online_record_sim.test)
   add_rostest(test/rostest/online_stop_under_load.test)
+  # Live packets on ~synced equal the clip's frames; a slow subscriber costs the clip nothing.
+  add_rostest(test/rostest/synced_publish.test)
   # Bad parameters: needs a master only to hold them.
   add_rostest(test/rostest/online_bad_config.test)
 endif()

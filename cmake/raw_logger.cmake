@@ -10,8 +10,8 @@ add_library(surgsync_offline
   src/offline/posix_file.cpp
   src/offline/raw_kinematics_writer.cpp
   src/offline/video_encoder.cpp)
-target_link_libraries(surgsync_offline PUBLIC ${OpenCV_LIBRARIES} nlohmann_json::nlohmann_json
-  Threads::Threads)
+target_link_libraries(surgsync_offline PUBLIC surgsync_image_frame ${OpenCV_LIBRARIES}
+  nlohmann_json::nlohmann_json Threads::Threads)
 
 if(CATKIN_ENABLE_TESTING)
   # Writers and the camera pipeline against real files: no master needed.
@@ -41,6 +41,12 @@ if(CATKIN_ENABLE_TESTING)
   foreach(rostest_file ${SURGSYNC_OFFLINE_ROSTESTS})
     add_rostest(${rostest_file} DEPENDENCIES raw_logger)
   endforeach()
+  # Compressed (JPEG) cameras end to end: camera_sim replays JPEGs, both recorders record them;
+  # the checks compare stored bytes and decoded pixels with what was published.
+  if(TARGET online_recorder AND TARGET camera_sim AND TARGET dvrk_sim)
+    add_rostest(test/rostest/compressed_record.test
+      DEPENDENCIES raw_logger online_recorder camera_sim dvrk_sim)
+  endif()
 endif()
 
 # Benchmark of the video path alone (no ROS): bench/raw_logger_encode_bench.cpp.

@@ -5,29 +5,42 @@ find_package(topic_tools REQUIRED)  # ShapeShifter: *_cp as PoseStamped or Trans
 find_package(nlohmann_json 3 REQUIRED)
 find_package(yaml-cpp REQUIRED)  # checking calibration_dir files at start
 
+# The sample types and the JPEG helpers (no ROS): also linked by the raw logger's pure library.
+add_library(surgsync_image_frame
+  src/recorder/jpeg.cpp
+  src/recorder/samples.cpp)
+target_link_libraries(surgsync_image_frame PUBLIC ${OpenCV_LIBRARIES})
+
 add_library(surgsync_recorder_common
   src/recorder/calibration_io.cpp
+  src/recorder/camera_latency.cpp
   src/recorder/conversions.cpp
   src/recorder/file_io.cpp
   src/recorder/meta_data.cpp
   src/recorder/recording.cpp
   src/recorder/recorder_config.cpp
-  src/recorder/samples.cpp
   src/recorder/stop_control.cpp
   src/recorder/stream_table.cpp
   src/recorder/subscriber_set.cpp)
 target_include_directories(surgsync_recorder_common PUBLIC ${topic_tools_INCLUDE_DIRS})
-target_link_libraries(surgsync_recorder_common PUBLIC
+target_link_libraries(surgsync_recorder_common PUBLIC surgsync_image_frame
   ${catkin_LIBRARIES} ${topic_tools_LIBRARIES} ${OpenCV_LIBRARIES} nlohmann_json::nlohmann_json yaml-cpp
   Threads::Threads)
 add_dependencies(surgsync_recorder_common ${catkin_EXPORTED_TARGETS})
+# Both recorders' executables load these shared libraries at run time.
+install(TARGETS surgsync_image_frame surgsync_recorder_common
+  ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
 
 if(CATKIN_ENABLE_TESTING)
-  # Unit tests of the table, configuration validation and message conversions: no master needed.
+  # Unit tests of the table, configuration validation, message conversions and the JPEG helpers:
+  # no master needed.
   catkin_add_gtest(test_recorder_common
     test/gtest/test_recorder_stream_table.cpp
     test/gtest/test_recorder_config.cpp
-    test/gtest/test_recorder_conversions.cpp)
+    test/gtest/test_recorder_camera_latency.cpp
+    test/gtest/test_recorder_conversions.cpp
+    test/gtest/test_recorder_jpeg.cpp)
   if(TARGET test_recorder_common)
     target_link_libraries(test_recorder_common surgsync_recorder_common GTest::gtest_main)
   endif()

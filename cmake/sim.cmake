@@ -10,6 +10,7 @@ add_library(surgsync_sim
   src/sim/trajectory.cpp
   src/sim/time_code.cpp
   src/sim/camera_model.cpp
+  src/sim/jpeg_replay.cpp
   src/sim/scene_renderer.cpp
   src/sim/schedule.cpp
   src/sim/publish_log.cpp
@@ -49,7 +50,7 @@ install(TARGETS surgsync_sim surgsync_sim_nodes dvrk_sim camera_sim topic_rates 
 
 if(CATKIN_ENABLE_TESTING)
   # Unit tests of the pure library (no master).
-  foreach(sim_test trajectory time_code renderer schedule topic_rate)
+  foreach(sim_test trajectory time_code renderer schedule topic_rate jpeg_replay)
     catkin_add_gtest(test_sim_${sim_test} test/gtest/test_sim_${sim_test}.cpp)
     if(TARGET test_sim_${sim_test})
       target_link_libraries(test_sim_${sim_test} surgsync_sim ${GTEST_MAIN_LIBRARIES})

@@ -6,6 +6,8 @@ camera_ns: /endoscope       # stereo rig: <camera_ns>/{left,right}/{image_raw,ca
 mono: false                 # true: left camera only
 side_camera: false          # record <side_ns>/image_raw too (optional stream)
 side_ns: /side
+image_transport: raw        # every camera: raw = sensor_msgs/Image on <camera>/image_raw; compressed = JPEG sensor_msgs/CompressedImage on <camera>/image_raw/compressed (MJPEG grabbers; stored undecoded by the raw logger's mjpeg codec)
+side_image_transport: ""    # the side camera's, when it differs (raw | compressed); "": as image_transport
 contact: true               # record the latched contact state /<PSM>/contact
 contact_arms: []            # PSMs with a contact sensor; empty list = every recorded PSM
 data_root: ~/surgsync_data  # clips go to <data_root>/online/<n>/ (offline: offline_raw/<n>/)

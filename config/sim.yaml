@@ -27,8 +27,11 @@ camera_sim:
   arms: *arms                   # the PSMs among them are drawn
   hand_eye_dir: *hand_eye_dir
   tissue_depth_m: *tissue_depth # the textured tissue plane drawn behind the tools
-  publish_log: ""               # file recording every published image (stamp, true capture time); "" = off
+  publish_log: ""               # file recording every published image (stamp, true capture time, time-code time, replay loop index); "" = off
   rate_log_period_s: 5.0        # seconds between achieved-rate log lines
+  image_transport: raw          # raw: bgr8 sensor_msgs/Image on <camera>/image_raw; compressed: JPEG sensor_msgs/CompressedImage on <camera>/image_raw/compressed (an MJPEG grabber's stand-in)
+  jpeg_quality: 90              # compressed: JPEG quality 1..100
+  compressed_replay_frames: 60  # compressed: N > 0 renders and encodes N frames per camera once at start and replays them with fresh stamps (near-zero CPU; true capture times in the publish log); 0 = render and encode every frame (costly: ~8 ms CPU a 1080p frame, over a core at 2x60 + 30 Hz)
   enable_stereo: true           # publish the stereo endoscope
   stereo_namespace: /endoscope  # <ns>/left/image_raw, <ns>/right/image_raw, .../camera_info
   stereo_rate_hz: 60.0          # capture rate of the (genlocked) left/right pair

@@ -8,6 +8,7 @@
   <arg name="camera_ns" default="" doc="stereo rig namespace (default /endoscope)"/>
   <arg name="mono" default="" doc="true: left camera only"/>
   <arg name="side_camera" default="" doc="true: record the side camera too"/>
+  <arg name="image_transport" default="raw" doc="raw (sensor_msgs/Image on image_raw) or compressed (JPEG CompressedImage on image_raw/compressed), every camera; with sim:=true camera_sim publishes that way"/>
   <arg name="data_root" default="" doc="raw logs go to DATA_ROOT/offline_raw/N/"/>
   <arg name="duration" default="" doc="s; stop after this long (0: until q, Ctrl-C or ~stop)"/>
   <arg name="user_id" default=""/>
@@ -30,6 +31,7 @@
     <arg name="config" value="$(arg sim_config)"/>
     <arg name="arms" value="$(arg arms)"/>
     <arg name="enable_side" value="$(arg side_camera)"/>
+    <arg name="image_transport" value="$(arg image_transport)"/>
     <arg name="manager" value="$(eval manager if nodelet else '')"/>
   </include>
   <include if="$(arg sim)" file="$(find surgsync)/launch/contact_bridge.launch"/>
@@ -44,6 +46,7 @@
     <param if="$(eval camera_ns != '')" name="camera_ns" type="str" value="$(arg camera_ns)"/>
     <param if="$(eval mono != '')" name="mono" type="bool" value="$(arg mono)"/>
     <param if="$(eval side_camera != '')" name="side_camera" type="bool" value="$(arg side_camera)"/>
+    <param name="image_transport" type="str" value="$(arg image_transport)"/>
     <param if="$(eval data_root != '')" name="data_root" type="str" value="$(arg data_root)"/>
     <param if="$(eval duration != '')" name="duration" type="double" value="$(arg duration)"/>
     <param if="$(eval user_id != '')" name="user_id" type="str" value="$(arg user_id)"/>

@@ -8,6 +8,7 @@
   <arg name="camera_ns" default="" doc="stereo rig namespace (default /endoscope)"/>
   <arg name="mono" default="" doc="true: left camera only"/>
   <arg name="side_camera" default="" doc="true: record the side camera too"/>
+  <arg name="image_transport" default="raw" doc="raw (sensor_msgs/Image on image_raw) or compressed (JPEG CompressedImage on image_raw/compressed), every camera; with sim:=true camera_sim publishes that way"/>
   <arg name="tolerance_ms" default="" doc="matching tolerance of the required streams (default 10)"/>
   <arg name="writer_threads" default="" doc="PNG/JSON writer threads (default 4)"/>
   <arg name="png_compression" default="" doc="0..9 (default 1)"/>
@@ -33,6 +34,7 @@
     <arg name="config" value="$(arg sim_config)"/>
     <arg name="arms" value="$(arg arms)"/>
     <arg name="enable_side" value="$(arg side_camera)"/>
+    <arg name="image_transport" value="$(arg image_transport)"/>
     <arg name="manager" value="$(eval manager if nodelet else '')"/>
   </include>
   <include if="$(arg sim)" file="$(find surgsync)/launch/contact_bridge.launch"/>
@@ -51,6 +53,7 @@
     <param if="$(eval camera_ns != '')" name="camera_ns" type="str" value="$(arg camera_ns)"/>
     <param if="$(eval mono != '')" name="mono" type="bool" value="$(arg mono)"/>
     <param if="$(eval side_camera != '')" name="side_camera" type="bool" value="$(arg side_camera)"/>
+    <param name="image_transport" type="str" value="$(arg image_transport)"/>
     <param if="$(eval tolerance_ms != '')" name="tolerance_ms" type="double" value="$(arg tolerance_ms)"/>
     <param if="$(eval writer_threads != '')" name="writer_threads" type="int" value="$(arg writer_threads)"/>
     <param if="$(eval png_compression != '')" name="png_compression" type="int" value="$(arg png_compression)"/>

@@ -24,6 +24,8 @@
   <arg name="pause_duration_s" default=""/>
   <arg name="zero_stamp_arm" default=""/>
   <arg name="zero_stamp_period_s" default=""/>
+  <arg name="image_transport" default="" doc="raw (bgr8 image_raw) or compressed (JPEG image_raw/compressed); sim.yaml: raw"/>
+  <arg name="compressed_replay_frames" default="" doc="compressed: JPEG frames per camera encoded once and replayed (0: encode every frame)"/>
   <arg name="publish_log" default="" doc="dvrk_sim publish log file"/>
   <arg name="camera_publish_log" default="" doc="camera_sim publish log file"/>
   <arg name="output" default="screen"/>
@@ -48,6 +50,8 @@
   <param if="$(eval zero_stamp_period_s != '')" name="dvrk_sim/zero_stamp_period_s" type="double" value="$(arg zero_stamp_period_s)"/>
   <param if="$(eval publish_log != '')" name="dvrk_sim/publish_log" value="$(arg publish_log)"/>
   <param if="$(eval camera_publish_log != '')" name="camera_sim/publish_log" value="$(arg camera_publish_log)"/>
+  <param if="$(eval image_transport != '')" name="camera_sim/image_transport" type="str" value="$(arg image_transport)"/>
+  <param if="$(eval compressed_replay_frames != '')" name="camera_sim/compressed_replay_frames" type="int" value="$(arg compressed_replay_frames)"/>
   <param if="$(eval stereo_rate_hz != '')" name="camera_sim/stereo_rate_hz" type="double" value="$(arg stereo_rate_hz)"/>
   <param if="$(eval side_rate_hz != '')" name="camera_sim/side_rate_hz" type="double" value="$(arg side_rate_hz)"/>
   <param if="$(eval width != '')" name="camera_sim/stereo_width" type="int" value="$(arg width)"/>

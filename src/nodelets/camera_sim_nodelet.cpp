@@ -1,6 +1,7 @@
 // surgsync/CameraSimNodelet: nodes/camera_sim.cpp in a nodelet manager. Each frame is a fresh
-// sensor_msgs::ImagePtr (ImageMessages::kShared), so recorder nodelets in the same manager receive
-// the rendered buffer itself. Parameters as the node's (config/sim.yaml).
+// sensor_msgs::ImagePtr (ImageMessages::kShared; with ~image_transport compressed a fresh
+// CompressedImagePtr), so recorder nodelets in the same manager receive the buffer itself.
+// Parameters as the node's (config/sim.yaml).
 #include <memory>
 
 #include <nodelet/nodelet.h>

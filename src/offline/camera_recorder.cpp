@@ -16,6 +16,8 @@ const char* frameDropReasonName(FrameDropReason reason) {
       return "size_changed";
     case FrameDropReason::EncoderError:
       return "encoder_error";
+    case FrameDropReason::UndecodableJpeg:
+      return "undecodable_jpeg";
   }
   return "unknown";
 }
@@ -131,18 +133,26 @@ void CameraRecorder::encode(const recorder::ImageFrame& frame) {
     drop(FrameDropReason::EncoderError, frame.stamp_ns);
     return;
   }
+  const cv::Size size = frame.size();  // a compressed frame's from its JPEG header
   try {
     if (stats_.frames_written == 0) {
-      encoder_->open(options_.video_path, frame.bgr.cols, frame.bgr.rows, options_.nominal_fps);
+      encoder_->open(options_.video_path, size.width, size.height, options_.nominal_fps);
       std::lock_guard<std::mutex> lock(mutex_);
-      stats_.width = frame.bgr.cols;
-      stats_.height = frame.bgr.rows;
+      stats_.width = size.width;
+      stats_.height = size.height;
     }
-    if (frame.bgr.cols != stats_.width || frame.bgr.rows != stats_.height) {
+    if (size.width != stats_.width || size.height != stats_.height) {
       drop(FrameDropReason::SizeChanged, frame.stamp_ns);
       return;
     }
-    const EncodedFrameLocation location = encoder_->write(frame.bgr);
+    EncodedFrameLocation location;
+    try {
+      location = frame.isCompressed() ? encoder_->writeJpeg(frame.jpeg_data, frame.jpeg_size)
+                                      : encoder_->write(frame.bgr);
+    } catch (const FrameDecodeError&) {
+      drop(FrameDropReason::UndecodableJpeg, frame.stamp_ns);  // this frame only
+      return;
+    }
     nlohmann::json entry = {{"frame", stats_.frames_written},
                             {"timestamp_ns", frame.stamp_ns},
                             {"receive_ns", frame.receive_ns}};

@@ -345,6 +345,7 @@ void RawLogger::writeStartFiles() {
       entry["file"] = stem + findVideoCodec(options_.encoder.codec)->extension;
       entry["timetable"] = "meta/" + stem + "_timetable.json";
       entry["codec"] = options_.encoder.codec;
+      entry["image_transport"] = recorder::imageTransportName(spec.image_transport);
       entry["info_topic"] = spec.info_topic;
     } else {
       entry["file"] = kinFileOf(spec);

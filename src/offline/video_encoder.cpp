@@ -41,6 +41,13 @@ std::string videoCodecNames() {
   return names;
 }
 
+EncodedFrameLocation VideoEncoder::writeJpeg(const uint8_t* data, size_t size) {
+  const cv::Mat encoded(1, static_cast<int>(size), CV_8UC1, const_cast<uint8_t*>(data));
+  const cv::Mat bgr = cv::imdecode(encoded, cv::IMREAD_COLOR);
+  if (bgr.empty()) throw FrameDecodeError("a received JPEG frame does not decode");
+  return write(bgr);
+}
+
 namespace {
 
 // JPEG per frame, appended to one file with write(2): nothing is buffered in user space, so a frame
@@ -58,9 +65,14 @@ class MjpegFileEncoder : public VideoEncoder {
 
   EncodedFrameLocation write(const cv::Mat& bgr) override {
     if (!cv::imencode(".jpg", bgr, jpeg_, params_)) throw std::runtime_error("JPEG encoding failed");
-    EncodedFrameLocation location{static_cast<int64_t>(bytes_), static_cast<int64_t>(jpeg_.size())};
-    writeAllOrThrow(fd_, jpeg_.data(), jpeg_.size(), path_);
-    bytes_ += jpeg_.size();
+    return writeJpeg(jpeg_.data(), jpeg_.size());
+  }
+
+  // A camera's own JPEG is stored byte for byte: the file stays a concatenation of JPEGs.
+  EncodedFrameLocation writeJpeg(const uint8_t* data, size_t size) override {
+    EncodedFrameLocation location{static_cast<int64_t>(bytes_), static_cast<int64_t>(size)};
+    writeAllOrThrow(fd_, data, size, path_);
+    bytes_ += size;
     return location;
   }
 

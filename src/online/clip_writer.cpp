@@ -5,6 +5,7 @@
 #include <unordered_set>
 
 #include "surgsync/recorder/file_io.h"
+#include "surgsync/recorder/jpeg.h"
 
 namespace fs = std::filesystem;
 
@@ -83,7 +84,14 @@ bool ClipWriter::writeFrame(const Packet& packet, PngEncoder* encoder, NonFinite
       *error = "packet " + std::to_string(packet.seq) + " has no " + spec.id + " image";
       return false;
     }
-    if (!encoder->encode(frame->bgr, &png, error)) return false;
+    // A compressed camera's frame is decoded here, on the writer thread, just before its PNG:
+    // frames that are never written are never decoded.
+    cv::Mat bgr;
+    if (!recorder::decodeToBgr(*frame, &bgr, error)) {
+      *error = spec.id + " image of packet " + std::to_string(packet.seq) + ": " + *error;
+      return false;
+    }
+    if (!encoder->encode(bgr, &png, error)) return false;
     const FrameFolder folder{spec.camera_row->online_image_dir, ".png"};
     if (!recorder::writeFileAtomic(framePath(folder, packet.seq), png.data(), png.size(), error)) {
       return false;

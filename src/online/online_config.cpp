@@ -38,6 +38,7 @@ std::string validateOnlineConfig(const OnlineRecorderConfig& c) {
            std::to_string(longest_wait_ms) + " ms)";
   }
   if (c.queue_size < 1) return "~queue_size must be >= 1";
+  if (c.synced_queue_size < 1) return "~synced_queue_size must be >= 1";
   if (c.writer_threads < 1 || c.writer_threads > 64) return "~writer_threads must be in 1..64";
   if (c.png_compression < 0 || c.png_compression > 9) {
     return "~png_compression must be in 0..9 (0: stored, fastest; 1: default)";
@@ -74,6 +75,8 @@ bool readOnlineConfig(const ros::NodeHandle& nh, OnlineRecorderConfig* config,
   nh.param<bool>("adaptive_png_effort", c.adaptive_png_effort, c.adaptive_png_effort);
   nh.param<std::string>("dataset", c.dataset, c.dataset);
   nh.param<bool>("hdf5", c.hdf5, c.hdf5);
+  nh.param<bool>("publish_synced", c.publish_synced, c.publish_synced);
+  nh.param<int>("synced_queue_size", c.synced_queue_size, c.synced_queue_size);
   nh.param<double>("status_period", c.status_period_s, c.status_period_s);
   *error = validateOnlineConfig(c);
   if (!error->empty()) return false;

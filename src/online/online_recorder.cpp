@@ -137,7 +137,7 @@ bool OnlineRecorder::start() {
   callbacks.on_image = [this](const StreamSpec& s, recorder::ImageFrame&& f) {
     {
       std::lock_guard<std::mutex> lock(calibration_mutex_);
-      image_size_.emplace(s.index, f.bgr.size());
+      image_size_.emplace(s.index, f.size());  // compressed: from the JPEG header
     }
     onSample(s, recorder::Sample(std::move(f)));
   };
@@ -151,6 +151,11 @@ bool OnlineRecorder::start() {
   started_ns_ = nowNs();
   started_wall_ = std::chrono::steady_clock::now();
   for (int i = 0; i < config_.writer_threads; ++i) writers_.emplace_back(&OnlineRecorder::writerLoop, this);
+  if (config_.publish_synced) {
+    synced_ = std::make_unique<SyncedPublisher>(private_nh_, streams_, config_.common.streams.arms,
+                                                static_cast<size_t>(config_.synced_queue_size));
+    ROS_INFO("online_recorder: publishing every packet on %s/synced", private_nh_.getNamespace().c_str());
+  }
   sync_running_ = true;
   sync_thread_ = std::thread(&OnlineRecorder::syncLoop, this);
   subscribers_->start(config_.common.no_data_warning_s);
@@ -173,6 +178,11 @@ void OnlineRecorder::onSample(const StreamSpec& spec, recorder::Sample&& sample)
     accepted = policy_->add(stream, stamp_ns, std::move(sample), receive_ns);
     after = policy_->stats().streams[stream];
   }
+  {
+    std::lock_guard<std::mutex> wake_lock(sync_wake_mutex_);
+    sample_arrived_ = true;
+  }
+  sync_wake_.notify_one();
   if (accepted) {
     if (after.ahead > before.ahead) {
       ROS_WARN_THROTTLE(5.0, "%s: sample stamped %.0f ms ahead of its arrival, beyond the stream's "
@@ -217,8 +227,10 @@ void OnlineRecorder::syncLoop() {
   std::deque<std::pair<Clock::time_point, std::map<std::string, uint64_t>>> snapshots;
   while (sync_running_) {
     std::vector<Policy::Match> matches;
+    int64_t decided_after_ns = 0;
     {
       std::lock_guard<std::mutex> lock(policy_mutex_);
+      decided_after_ns = latest_receive_ns_;
       // The policy's clock is the arrival time of the newest message delivered so far, not the
       // wall clock: when the process stalls (loaded machine), messages wait in the subscriber
       // queues and no reference is decided before they have been handed over.
@@ -239,12 +251,16 @@ void OnlineRecorder::syncLoop() {
         }
       }
     }
-    emit(std::move(matches));
-    std::this_thread::sleep_for(kSyncPeriod);
+    emit(std::move(matches), decided_after_ns);
+    // Woken by each arriving sample (a decision follows its arrival at once: the live packets'
+    // latency), else every kSyncPeriod (deadlines).
+    std::unique_lock<std::mutex> wake_lock(sync_wake_mutex_);
+    sync_wake_.wait_for(wake_lock, kSyncPeriod, [this] { return sample_arrived_; });
+    sample_arrived_ = false;
   }
 }
 
-void OnlineRecorder::emit(std::vector<Policy::Match>&& matches) {
+void OnlineRecorder::emit(std::vector<Policy::Match>&& matches, int64_t decided_after_ns) {
   for (Policy::Match& match : matches) {
     Packet packet;
     packet.seq = next_seq_++;
@@ -271,6 +287,7 @@ void OnlineRecorder::emit(std::vector<Policy::Match>&& matches) {
         worst_latency_stream_ = worst_stream;
       }
     }
+    if (synced_) synced_->offer(packet, decided_after_ns);
     std::optional<Packet> dropped = queue_->push(std::move(packet));
     if (dropped) {
       ROS_WARN_THROTTLE(2.0, "online_recorder: writer queue full (%zu packets): dropped the oldest "
@@ -402,7 +419,8 @@ bool OnlineRecorder::finish(const std::string& reason) {
     std::lock_guard<std::mutex> lock(policy_mutex_);
     rest = policy_->flush(cutoff_ns);
   }
-  emit(std::move(rest));
+  emit(std::move(rest), latest_receive_ns_);
+  if (synced_) synced_->stop();  // what was admitted is published
   // 3. Drain: every queued packet is written.
   queued_at_stop_ = queue_->size();
   ROS_INFO("online_recorder: writing the %zu queued packets", queued_at_stop_);
@@ -553,6 +571,8 @@ nlohmann::json OnlineRecorder::buildReport(const std::string& stop_reason, bool 
       {"adaptive_png_effort", c.adaptive_png_effort},
       {"png_compression", c.png_compression},
       {"hdf5", c.hdf5},
+      {"publish_synced", c.publish_synced},
+      {"synced_queue_size", c.synced_queue_size},
   };
   json png = {{"encoder", c.png_encoder}};
   if (png_effort_) {
@@ -631,6 +651,7 @@ nlohmann::json OnlineRecorder::buildReport(const std::string& stop_reason, bool 
       {"bytes_written", bytes_written_},
       {"disk_mb_per_s", wall_s > 0 ? static_cast<double>(bytes_written_) / 1e6 / wall_s : 0.0},
       {"png", png},
+      {"synced", synced_ ? synced_->report() : json(nullptr)},
       {"non_finite_values_written_as_0", non_finite_values_},
       {"drops",
        {{"match_total", stats.dropped},

@@ -1,6 +1,7 @@
 #include "surgsync/recorder/conversions.h"
 
 #include <algorithm>
+#include <cctype>
 
 #include <cv_bridge/cv_bridge.h>
 #include <sensor_msgs/image_encodings.h>
@@ -108,12 +109,69 @@ bool fromImage(const sensor_msgs::ImageConstPtr& msg, int64_t receive_ns, ImageF
     out->receive_ns = receive_ns;
     out->frame_id = msg->header.frame_id;
     out->bgr = image->image;
+    out->jpeg_data = nullptr;
+    out->jpeg_size = 0;
+    out->width = image->image.cols;
+    out->height = image->image.rows;
     // The deleter holds the boost pointer: the buffer lives as long as any copy of the frame.
     out->owner = std::shared_ptr<const void>(image.get(), [image](const void*) {});
   } catch (const cv_bridge::Exception& err) {
     *error = std::string("image conversion failed: ") + err.what();
     return false;
   }
+  return true;
+}
+
+namespace {
+
+// "" when `format` names JPEG data (empty: decided by the bytes), else why it is rejected.
+std::string compressedFormatProblem(const std::string& format) {
+  std::string lower = format;
+  for (char& c : lower) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (lower.find("png") != std::string::npos) {
+    return "PNG-compressed image (format '" + format + "') not supported: publish JPEG "
+           "(compressed_image_transport ~format jpeg) or raw images (~image_transport raw)";
+  }
+  if (lower.empty() || lower.find("jpeg") != std::string::npos ||
+      lower.find("jpg") != std::string::npos) {
+    return "";
+  }
+  return "unsupported compressed image format '" + format + "' (expected jpeg)";
+}
+
+}  // namespace
+
+bool fromCompressedImage(const sensor_msgs::CompressedImageConstPtr& msg, int64_t receive_ns,
+                         ImageFrame* out, std::string* error) {
+  const std::string problem = compressedFormatProblem(msg->format);
+  if (!problem.empty()) {
+    *error = problem;
+    return false;
+  }
+  int width = 0, height = 0;
+  std::string why;
+  if (!readJpegSize(msg->data.data(), msg->data.size(), &width, &height, &why)) {
+    *error = "compressed image (format '" + msg->format + "', " + std::to_string(msg->data.size()) +
+             " bytes): " + why;
+    return false;
+  }
+  // Padding after the end-of-image marker (some grabbers add it) is not part of the image.
+  const size_t length = jpegLengthToEndOfImage(msg->data.data(), msg->data.size());
+  if (length == 0) {
+    *error = "compressed image (" + std::to_string(msg->data.size()) +
+             " bytes) has no JPEG end-of-image marker (cut short?)";
+    return false;
+  }
+  out->stamp_ns = rosTimeToNs(msg->header.stamp);
+  out->receive_ns = receive_ns;
+  out->frame_id = msg->header.frame_id;
+  out->bgr = cv::Mat();
+  out->jpeg_data = msg->data.data();
+  out->jpeg_size = length;
+  out->width = width;
+  out->height = height;
+  // The deleter holds the boost pointer: the bytes live as long as any copy of the frame.
+  out->owner = std::shared_ptr<const void>(msg.get(), [msg](const void*) {});
   return true;
 }
 

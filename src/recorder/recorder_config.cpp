@@ -205,6 +205,24 @@ bool readRecorderConfig(const ros::NodeHandle& nh, RecorderConfig* config, std::
     s.contact_arms = readListParam(nh, "contact_arms", {});
     if (s.contact_arms.empty()) s.contact_arms = default_contact;
   }
+  // One transport for every camera; the side camera may differ (e.g. an MJPEG grabber endoscope
+  // beside a raw USB side camera): "" keeps image_transport's.
+  std::string transport = imageTransportName(s.image_transport);
+  nh.param<std::string>("image_transport", transport, transport);
+  if (!parseImageTransport(transport, &s.image_transport)) {
+    *error = "~image_transport '" + transport + "' is unknown: use raw (sensor_msgs/Image on "
+             "<camera>/image_raw) or compressed (JPEG sensor_msgs/CompressedImage on "
+             "<camera>/image_raw/compressed)";
+    return false;
+  }
+  std::string side_transport;
+  nh.param<std::string>("side_image_transport", side_transport, side_transport);
+  s.side_image_transport = s.image_transport;
+  if (!side_transport.empty() && !parseImageTransport(side_transport, &s.side_image_transport)) {
+    *error = "~side_image_transport '" + side_transport + "' is unknown: use raw, compressed or "
+             "\"\" (as ~image_transport)";
+    return false;
+  }
   nh.param<std::string>("data_root", c.data_root, c.data_root);
   c.data_root = expandHome(c.data_root);
   c.meta.user_id = readTextParam(nh, "user_id", c.meta.user_id);

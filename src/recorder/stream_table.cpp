@@ -48,6 +48,21 @@ const std::vector<CameraRow>& cameraTable() {
   return table;
 }
 
+const char* imageTransportName(ImageTransport transport) {
+  return transport == ImageTransport::kCompressed ? "compressed" : "raw";
+}
+
+bool parseImageTransport(const std::string& text, ImageTransport* out) {
+  if (text == "raw") {
+    *out = ImageTransport::kRaw;
+  } else if (text == "compressed") {
+    *out = ImageTransport::kCompressed;
+  } else {
+    return false;
+  }
+  return true;
+}
+
 const CameraRow& cameraRow(CameraId id) {
   for (const CameraRow& row : cameraTable()) {
     if (row.id == id) return row;
@@ -99,7 +114,10 @@ std::vector<StreamSpec> buildStreams(const StreamSelection& selection) {
     const std::string& ns = row.on_side_rig ? selection.side_ns : selection.camera_ns;
     StreamSpec spec;
     spec.id = row.name;
-    spec.topic = joinTopic(ns, std::string(row.topic_prefix) + "image_raw");
+    spec.image_transport = row.on_side_rig ? selection.side_image_transport : selection.image_transport;
+    // image_transport's naming: the compressed form of <camera>/image_raw is a subtopic of it.
+    spec.topic = joinTopic(ns, std::string(row.topic_prefix) + "image_raw" +
+                                   (spec.image_transport == ImageTransport::kCompressed ? "/compressed" : ""));
     spec.info_topic = joinTopic(ns, std::string(row.topic_prefix) + "camera_info");
     spec.kind = SampleKind::kImage;
     spec.camera_row = &row;

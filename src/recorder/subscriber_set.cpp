@@ -4,6 +4,7 @@
 #include <geometry_msgs/TransformStamped.h>
 #include <geometry_msgs/TwistStamped.h>
 #include <sensor_msgs/CameraInfo.h>
+#include <sensor_msgs/CompressedImage.h>
 #include <sensor_msgs/Image.h>
 #include <sensor_msgs/JointState.h>
 #include <sensor_msgs/Joy.h>
@@ -142,20 +143,40 @@ void SubscriberSet::subscribeStream(const StreamSpec& spec) {
       break;
     }
     case SampleKind::kImage: {
-      // The event holds the ImageConstPtr; fromImage shares its buffer (no pixel copy for bgr8).
-      boost::function<void(const ros::MessageEvent<sensor_msgs::Image const>&)> cb =
-          [this, &spec, &counter,
-           reject](const ros::MessageEvent<sensor_msgs::Image const>& event) {
-            ImageFrame frame;
-            std::string error;
-            if (!fromImage(event.getMessage(), receiptNs(event.getReceiptTime()), &frame, &error)) {
-              reject(error);
-              return;
-            }
-            counter.messages.fetch_add(1);
-            callbacks_.on_image(spec, std::move(frame));
-          };
-      subscribers_.push_back(subscribeEvents(nh_, spec.topic, image_queue_size_, cb));
+      if (spec.image_transport == ImageTransport::kCompressed) {
+        // The frame holds the CompressedImageConstPtr and points at its JPEG bytes (no copy, no
+        // decode here: whoever needs pixels decodes, on its own thread).
+        boost::function<void(const ros::MessageEvent<sensor_msgs::CompressedImage const>&)> cb =
+            [this, &spec, &counter,
+             reject](const ros::MessageEvent<sensor_msgs::CompressedImage const>& event) {
+              ImageFrame frame;
+              std::string error;
+              if (!fromCompressedImage(event.getMessage(), receiptNs(event.getReceiptTime()),
+                                       &frame, &error)) {
+                reject(error);
+                return;
+              }
+              counter.messages.fetch_add(1);
+              callbacks_.on_image(spec, std::move(frame));
+            };
+        subscribers_.push_back(subscribeEvents(nh_, spec.topic, image_queue_size_, cb));
+      } else {
+        // The event holds the ImageConstPtr; fromImage shares its buffer (no pixel copy for bgr8).
+        boost::function<void(const ros::MessageEvent<sensor_msgs::Image const>&)> cb =
+            [this, &spec, &counter,
+             reject](const ros::MessageEvent<sensor_msgs::Image const>& event) {
+              ImageFrame frame;
+              std::string error;
+              if (!fromImage(event.getMessage(), receiptNs(event.getReceiptTime()), &frame,
+                             &error)) {
+                reject(error);
+                return;
+              }
+              counter.messages.fetch_add(1);
+              callbacks_.on_image(spec, std::move(frame));
+            };
+        subscribers_.push_back(subscribeEvents(nh_, spec.topic, image_queue_size_, cb));
+      }
       boost::function<void(const sensor_msgs::CameraInfoConstPtr&)> info_cb =
           [this, &spec, &counter](const sensor_msgs::CameraInfoConstPtr& msg) {
             counter.camera_infos.fetch_add(1);

@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include <boost/make_shared.hpp>
+#include <sensor_msgs/CompressedImage.h>
 #include <sensor_msgs/image_encodings.h>
 
 #include "surgsync/sim/camera_model.h"
@@ -50,7 +51,38 @@ CameraSimNode::CameraSimNode(ros::NodeHandle nh, ros::NodeHandle private_nh,
 
 CameraSimNode::~CameraSimNode() { stop(); }
 
+bool CameraSimNode::readTransport() {
+  const std::string transport = readParam<std::string>(private_nh_, "image_transport", "raw");
+  if (transport != "raw" && transport != "compressed") {
+    ROS_FATAL("camera_sim: ~image_transport '%s' is unknown: use raw (sensor_msgs/Image on "
+              "image_raw) or compressed (JPEG sensor_msgs/CompressedImage on image_raw/compressed)",
+              transport.c_str());
+    return false;
+  }
+  compressed_ = transport == "compressed";
+  jpeg_quality_ = readParam<int>(private_nh_, "jpeg_quality", jpeg_quality_);
+  replay_frames_ = readParam<int>(private_nh_, "compressed_replay_frames", 60);
+  if (jpeg_quality_ < 1 || jpeg_quality_ > 100 || replay_frames_ < 0 || replay_frames_ > 100000) {
+    ROS_FATAL("camera_sim: ~jpeg_quality must be in 1..100 (got %d) and ~compressed_replay_frames "
+              "in 0..100000 (got %d; 0: encode every frame)", jpeg_quality_, replay_frames_);
+    return false;
+  }
+  private_nh_.setParam("image_transport", transport);
+  if (compressed_) {
+    private_nh_.setParam("compressed_replay_frames", replay_frames_);
+    if (replay_frames_ > 0) {
+      ROS_INFO("camera_sim: compressed, replaying %d JPEG frames per camera encoded at start (fresh "
+               "stamps; true capture times in the publish log)", replay_frames_);
+    } else {
+      ROS_INFO("camera_sim: compressed, JPEG-encoding every frame (quality %d; costly at 1080p)",
+               jpeg_quality_);
+    }
+  }
+  return true;
+}
+
 bool CameraSimNode::configure() {
+  if (!readTransport()) return false;
   seed_ = static_cast<uint64_t>(readParam<int>(private_nh_, "seed", static_cast<int>(kDefaultSeed)));
   hand_eye_dir_ = resolveUrl(
       readParam<std::string>(private_nh_, "hand_eye_dir", "package://surgsync/config/hand_eye"));
@@ -120,6 +152,8 @@ bool CameraSimNode::addStream(const std::string& stream_name, const std::string&
   stream->schedule = std::make_unique<FrameSchedule>(
       anchor_ns, stream->rate_hz, millisecondsToNs(latency_ms), millisecondsToNs(jitter_ms),
       seed_ + streams_.size());
+  // Replay: loop frame 0 is the frame captured now (a past time by the first publication).
+  stream->replay_base_k = stream->schedule->firstFrameAtOrAfter(now_ns);
 
   for (const std::string& view_name : view_names) {
     auto view = std::make_unique<CameraView>();
@@ -148,25 +182,47 @@ bool CameraSimNode::addStream(const std::string& stream_name, const std::string&
     view->width_px = width_px;
     view->height_px = height_px;
     // A few frames of send queue: a subscriber that stalls briefly still gets every frame.
-    if (messages_ == ImageMessages::kWire) {
+    // Compressed: image_transport's topic name; the one advertised type (a WireCompressedImage
+    // publishes as the same message).
+    const std::string image_topic = base + (compressed_ ? "/image_raw/compressed" : "/image_raw");
+    if (compressed_) {
+      view->image_pub = nh_.advertise<sensor_msgs::CompressedImage>(image_topic, 5);
+    } else if (messages_ == ImageMessages::kWire) {
       view->images = std::make_unique<WireImagePool>(view->info.header.frame_id, width_px, height_px);
-      view->image_pub = nh_.advertise<WireImage>(base + "/image_raw", 5);
+      view->image_pub = nh_.advertise<WireImage>(image_topic, 5);
     } else {
-      view->image_pub = nh_.advertise<sensor_msgs::Image>(base + "/image_raw", 5);
+      view->image_pub = nh_.advertise<sensor_msgs::Image>(image_topic, 5);
     }
     view->info_pub = nh_.advertise<sensor_msgs::CameraInfo>(base + "/camera_info", 5);
     view->log_id = static_cast<uint32_t>(log_topics->size());
-    log_topics->push_back(base + "/image_raw");
-    ROS_INFO("camera_sim: %s/image_raw %dx%d at %.1f Hz, latency %.1f ms, jitter %.1f ms, "
-             "calibration %s", base.c_str(), width_px, height_px, stream->rate_hz, latency_ms,
-             jitter_ms, url.c_str());
+    log_topics->push_back(image_topic);
+    ROS_INFO("camera_sim: %s %dx%d at %.1f Hz, latency %.1f ms, jitter %.1f ms, "
+             "calibration %s", image_topic.c_str(), width_px, height_px, stream->rate_hz,
+             latency_ms, jitter_ms, url.c_str());
     stream->views.push_back(std::move(view));
   }
   streams_.push_back(std::move(stream));
   return true;
 }
 
+void CameraSimNode::prepareReplay(const CameraStream& stream, CameraView& view) {
+  const int64_t start_ns = nowNs();
+  view.replay = std::make_unique<JpegReplayLoop>(*view.renderer, *stream.schedule,
+                                                 stream.replay_base_k, replay_frames_,
+                                                 jpeg_quality_, view.render_buffer);
+  if (messages_ == ImageMessages::kWire) {
+    for (int j = 0; j < view.replay->size(); ++j) {
+      view.replay_wire.push_back(
+          makeWireCompressedImage(view.info.header.frame_id, kJpegFormat, view.replay->frame(j).jpeg));
+    }
+  }
+  ROS_INFO("camera_sim: %s: %d JPEG frames (%.1f MB) rendered and encoded in %.2f s for replay",
+           view.name.c_str(), view.replay->size(), view.replay->totalBytes() * 1e-6,
+           (nowNs() - start_ns) * 1e-9);
+}
+
 void CameraSimNode::cameraLoop(const CameraStream& stream, CameraView& view, int jitter_stream) {
+  if (compressed_ && replay_frames_ > 0) prepareReplay(stream, view);
   const FrameSchedule& schedule = *stream.schedule;
   const int64_t frame_period_ns = secondsToNs(1.0 / stream.rate_hz);
   int64_t k = schedule.firstFrameAtOrAfter(nowNs() + frame_period_ns);
@@ -188,6 +244,10 @@ void CameraSimNode::cameraLoop(const CameraStream& stream, CameraView& view, int
 
 void CameraSimNode::renderAndPublish(const CameraStream& stream, CameraView& view, int64_t k,
                                      int jitter_stream) {
+  if (compressed_) {
+    publishCompressed(stream, view, k, jitter_stream);
+    return;
+  }
   const FrameSchedule& schedule = *stream.schedule;
   const int64_t t_c_ns = schedule.captureTimeNs(k);
   const int64_t render_start_ns = nowNs();
@@ -220,6 +280,53 @@ void CameraSimNode::renderAndPublish(const CameraStream& stream, CameraView& vie
   } else {
     wire->setHeader(seq, view.info.header.stamp);
     view.image_pub.publish(*wire);
+  }
+  view.info_pub.publish(view.info);
+  view.publish_ns += nowNs() - publish_start_ns;
+}
+
+void CameraSimNode::publishCompressed(const CameraStream& stream, CameraView& view, int64_t k,
+                                      int jitter_stream) {
+  const FrameSchedule& schedule = *stream.schedule;
+  const int64_t t_c_ns = schedule.captureTimeNs(k);
+  const int64_t render_start_ns = nowNs();
+  int64_t pixel_ns = t_c_ns;  // what the pixels show: t_c, except for a replayed frame
+  int32_t loop_index = -1;
+  const std::vector<uint8_t>* jpeg = &view.jpeg;
+  if (view.replay) {
+    loop_index = view.replay->loopIndex(k);
+    pixel_ns = view.replay->frame(loop_index).pixel_time_ns;
+    jpeg = &view.replay->frame(loop_index).jpeg;
+  } else {
+    if (view.render_buffer.empty()) view.render_buffer.create(view.height_px, view.width_px, CV_8UC3);
+    view.renderer->render(t_c_ns, view.render_buffer);
+    encodeJpeg(view.render_buffer, jpeg_quality_, &view.jpeg);
+  }
+  view.render_ns += nowNs() - render_start_ns;
+  const int64_t stamp_ns = schedule.stampNs(k, jitter_stream);
+  sleepUntilNs(stamp_ns);  // returns at once when already late
+  view.info.header.stamp = rosTimeFromNs(stamp_ns);
+  const uint32_t seq = view.seq++;
+  const int64_t publish_start_ns = nowNs();
+  if (publish_log_) {
+    publish_log_->record(view.log_id, stamp_ns, t_c_ns, publish_start_ns, pixel_ns, loop_index);
+  }
+  if (!view.replay_wire.empty()) {
+    // Serialized once; only the header changes. A buffer still in a send queue from the last
+    // pass of the loop (a slow subscriber) is left to it and replaced by a copy.
+    WireCompressedImage& wire = view.replay_wire[static_cast<size_t>(loop_index)];
+    if (wire.inUse()) wire = wire.copy();
+    wire.setHeader(seq, view.info.header.stamp);
+    view.image_pub.publish(wire);
+  } else {
+    // A fresh message, never touched after publish(): nodelet subscribers receive it itself.
+    auto message = boost::make_shared<sensor_msgs::CompressedImage>();
+    message->header.seq = seq;
+    message->header.stamp = view.info.header.stamp;
+    message->header.frame_id = view.info.header.frame_id;
+    message->format = kJpegFormat;
+    message->data = *jpeg;
+    view.image_pub.publish(message);
   }
   view.info_pub.publish(view.info);
   view.publish_ns += nowNs() - publish_start_ns;

@@ -41,12 +41,14 @@ PublishLogWriter::~PublishLogWriter() {
 }
 
 void PublishLogWriter::record(uint32_t topic_id, int64_t stamp_ns, int64_t sample_ns,
-                              int64_t publish_wall_ns) {
+                              int64_t publish_wall_ns, int64_t pixel_ns, int32_t loop_index) {
   unsigned char rec[kPublishLogRecordBytes];
   putLittleEndian(topic_id, rec);
   putLittleEndian(stamp_ns, rec + 4);
   putLittleEndian(sample_ns, rec + 12);
   putLittleEndian(publish_wall_ns, rec + 20);
+  putLittleEndian(pixel_ns < 0 ? sample_ns : pixel_ns, rec + 28);
+  putLittleEndian(loop_index, rec + 36);
   std::lock_guard<std::mutex> lock(mutex_);
   std::fwrite(rec, 1, sizeof(rec), file_);
 }

@@ -1,5 +1,7 @@
 #include "surgsync/sim/wire_image.h"
 
+#include <algorithm>
+
 #include <sensor_msgs/image_encodings.h>
 
 namespace surgsync {
@@ -26,12 +28,45 @@ WireImage makeWireImage(const std::string& frame_id, int width_px, int height_px
   return wire;
 }
 
-void WireImage::setHeader(uint32_t seq, const ros::Time& stamp) {
+namespace {
+
+// header.seq, stamp.sec, stamp.nsec as little-endian uint32 (the ROS wire format).
+void writeHeaderFields(uint8_t* out, uint32_t seq, const ros::Time& stamp) {
   const uint32_t fields[3] = {seq, stamp.sec, stamp.nsec};
-  uint8_t* out = buffer.get() + stamp_offset;
   for (int f = 0; f < 3; ++f) {
     for (int b = 0; b < 4; ++b) out[4 * f + b] = static_cast<uint8_t>(fields[f] >> (8 * b));
   }
+}
+
+}  // namespace
+
+void WireImage::setHeader(uint32_t seq, const ros::Time& stamp) {
+  writeHeaderFields(buffer.get() + stamp_offset, seq, stamp);
+}
+
+WireCompressedImage makeWireCompressedImage(const std::string& frame_id, const std::string& format,
+                                            const std::vector<uint8_t>& data) {
+  sensor_msgs::CompressedImage image;
+  image.header.frame_id = frame_id;
+  image.format = format;
+  image.data = data;
+  const ros::SerializedMessage serialized = ros::serialization::serializeMessage(image);
+  WireCompressedImage wire;
+  wire.buffer = serialized.buf;
+  wire.num_bytes = static_cast<uint32_t>(serialized.num_bytes);
+  wire.stamp_offset = 4;
+  return wire;
+}
+
+void WireCompressedImage::setHeader(uint32_t seq, const ros::Time& stamp) {
+  writeHeaderFields(buffer.get() + stamp_offset, seq, stamp);
+}
+
+WireCompressedImage WireCompressedImage::copy() const {
+  WireCompressedImage out = *this;
+  out.buffer = boost::shared_array<uint8_t>(new uint8_t[num_bytes]);
+  std::copy(buffer.get(), buffer.get() + num_bytes, out.buffer.get());
+  return out;
 }
 
 WireImagePool::WireImagePool(const std::string& frame_id, int width_px, int height_px)

@@ -488,6 +488,10 @@ def run_match(raw_dir, data_root, options: MatchOptions,
     recording = RawRecording.open(raw_dir, latency_ms=dict(options.latency_ms))
     for note in recording.notes:
         log(f"note: {note}")
+    if recording.uncalibrated_cameras:
+        log(f"note: camera latency uncalibrated for {', '.join(recording.uncalibrated_cameras)}: taken as 0 ms, "
+            "so images are matched at their header stamps (arrival, not capture); calibrate with "
+            "latency_probe.py or pass --latency-ms CAMERA=MS")
     for stream_id in recording.empty_streams:
         log(f"warning: {stream_id} recorded nothing; it is absent from the clip")
     plan = plan_match(recording, options)

@@ -127,7 +127,6 @@ class RawRecording:
         if unknown:
             raise RawLogError(f"latency given for camera(s) {', '.join(unknown)} that the raw log does not "
                               f"hold (cameras: {', '.join(sorted(self.cameras))})")
-        uncalibrated = []
         for name, camera in self.cameras.items():
             if name in override_ms:
                 latency_ms, source = float(override_ms[name]), "--latency-ms"
@@ -137,12 +136,11 @@ class RawRecording:
                 raise RawLogError(f"camera {name}: latency {latency_ms} ms is not a number")
             self.cameras[name] = dataclasses.replace(camera, latency_ns=int(round(latency_ms * 1e6)),
                                                      latency_source=source)
-            if source == UNCALIBRATED:
-                uncalibrated.append(name)
-        if uncalibrated:
-            self.notes.append(f"camera latency uncalibrated for {', '.join(uncalibrated)}: taken as 0 ms, so "
-                              "images are matched at their header stamps (arrival, not capture); calibrate "
-                              "with latency_probe.py or pass --latency-ms CAMERA=MS")
+
+    @property
+    def uncalibrated_cameras(self) -> List[str]:
+        """Cameras with no latency in the raw log nor given: matched at their header stamps."""
+        return [name for name, camera in self.cameras.items() if camera.latency_source == UNCALIBRATED]
 
     def _add_camera(self, entry: dict) -> None:
         name = entry["clip_topic"]

@@ -5,6 +5,7 @@
 #include <condition_variable>
 #include <fstream>
 #include <iterator>
+#include <memory>
 #include <mutex>
 #include <sstream>
 #include <string>
@@ -37,6 +38,23 @@ ImageFrame makeFrame(int index, int width = 64, int height = 48) {
   frame.receive_ns = frame.stamp_ns + 2000000;
   frame.bgr = cv::Mat(height, width, CV_8UC3, cv::Scalar(index * 10 % 256, 100, 200));
   cv::rectangle(frame.bgr, cv::Rect(index % width, 5, 8, 8), cv::Scalar(0, 0, 0), cv::FILLED);
+  return frame;
+}
+
+// Frame i as a compressed camera delivers it: JPEG bytes held by `owner` (the message), no pixels.
+ImageFrame makeCompressedFrame(int index, std::vector<uint8_t>* jpeg_out = nullptr) {
+  ImageFrame raw = makeFrame(index);
+  auto jpeg = std::make_shared<std::vector<uint8_t>>();
+  cv::imencode(".jpg", raw.bgr, *jpeg, {cv::IMWRITE_JPEG_QUALITY, 75});
+  if (jpeg_out) *jpeg_out = *jpeg;
+  ImageFrame frame;
+  frame.stamp_ns = raw.stamp_ns;
+  frame.receive_ns = raw.receive_ns;
+  frame.jpeg_data = jpeg->data();
+  frame.jpeg_size = jpeg->size();
+  frame.width = raw.bgr.cols;
+  frame.height = raw.bgr.rows;
+  frame.owner = jpeg;
   return frame;
 }
 
@@ -136,6 +154,71 @@ TEST(CameraRecorder, Ffv1IsBitExact) {
     ++count;
   }
   EXPECT_EQ(count, 5);
+}
+
+TEST(CameraRecorder, MjpegStoresACompressedCamerasJpegByteForByte) {
+  const CameraRecorderOptions options = optionsFor("right", "mjpeg");
+  CameraRecorder recorder(options, nullptr, nullptr);
+  std::vector<std::vector<uint8_t>> published(6);
+  for (int i = 0; i < 6; ++i) recorder.push(makeCompressedFrame(i, &published[i]));
+  recorder.stop();
+  const CameraRecorderStats stats = recorder.stats();
+  EXPECT_EQ(stats.frames_written, 6u);
+  EXPECT_EQ(stats.width, 64);  // from the JPEG header
+  EXPECT_EQ(stats.height, 48);
+  const auto timetable = nlohmann::json::parse(readText(options.timetable_path));
+  const std::string video = readText(options.video_path);
+  size_t expected_offset = 0;
+  for (int i = 0; i < 6; ++i) {
+    const auto& entry = timetable[i];
+    EXPECT_EQ(entry["byte_offset"].get<size_t>(), expected_offset);
+    ASSERT_EQ(entry["byte_size"].get<size_t>(), published[i].size());
+    // Neither decoded nor re-encoded (the encoder's quality 90 would give other bytes).
+    EXPECT_EQ(video.compare(expected_offset, published[i].size(),
+                            reinterpret_cast<const char*>(published[i].data()), published[i].size()),
+              0)
+        << "frame " << i;
+    expected_offset += published[i].size();
+  }
+  EXPECT_EQ(video.size(), expected_offset);
+}
+
+TEST(CameraRecorder, Ffv1DecodesACompressedCamerasJpeg) {
+  const CameraRecorderOptions options = optionsFor("side1", "ffv1");
+  CameraRecorder recorder(options, nullptr, nullptr);
+  std::vector<std::vector<uint8_t>> published(3);
+  for (int i = 0; i < 3; ++i) recorder.push(makeCompressedFrame(i, &published[i]));
+  recorder.stop();
+  EXPECT_EQ(recorder.stats().frames_written, 3u);
+  cv::VideoCapture capture(options.video_path, cv::CAP_FFMPEG);
+  ASSERT_TRUE(capture.isOpened());
+  cv::Mat decoded;
+  int count = 0;
+  while (capture.read(decoded)) {  // lossless: exactly the JPEG's decoded pixels
+    EXPECT_EQ(cv::norm(decoded, cv::imdecode(published[count], cv::IMREAD_COLOR), cv::NORM_INF), 0.0);
+    ++count;
+  }
+  EXPECT_EQ(count, 3);
+}
+
+TEST(CameraRecorder, UndecodableJpegIsDroppedAndTheCameraGoesOn) {
+  const CameraRecorderOptions options = optionsFor("side1", "ffv1");
+  CameraRecorder recorder(options, nullptr, nullptr);
+  recorder.push(makeCompressedFrame(0));
+  ImageFrame broken = makeCompressedFrame(1);
+  auto garbage = std::make_shared<std::vector<uint8_t>>(broken.jpeg_data, broken.jpeg_data + 40);
+  garbage->resize(400, 0x55);  // a header, then noise: does not decode
+  broken.jpeg_data = garbage->data();
+  broken.jpeg_size = garbage->size();
+  broken.owner = garbage;
+  recorder.push(broken);
+  recorder.push(makeCompressedFrame(2));
+  recorder.stop();
+  EXPECT_EQ(recorder.stats().frames_written, 2u);
+  EXPECT_EQ(recorder.stats().frames_dropped, 1u);
+  const auto dropped = nlohmann::json::parse(readText(options.dropped_path));
+  ASSERT_EQ(dropped.size(), 1u);
+  EXPECT_EQ(dropped[0]["reason"], "undecodable_jpeg");
 }
 
 TEST(CameraRecorder, FrameOfAnotherSizeIsDroppedAndCounted) {

@@ -6,6 +6,8 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <map>
+#include <memory>
 
 #include <opencv2/imgcodecs.hpp>
 
@@ -218,6 +220,50 @@ TEST(ClipWriter, FinalizeRemovesPartialFramesAndRenumbersInOrder) {
   ClipWriter second(streams);
   ASSERT_TRUE(second.open(tmp.path.string(), "online", &error)) << error;
   EXPECT_EQ(fs::path(second.clipDir()).filename(), "1");
+}
+
+// A compressed camera's packet keeps the JPEG; the writer decodes it just before its PNG.
+TEST(ClipWriter, CompressedFramesAreDecodedIntoTheirPng) {
+  TempDir tmp;
+  const auto streams = buildStreams(smallSelection());
+  ClipWriter writer(streams);
+  std::string error;
+  ASSERT_TRUE(writer.open(tmp.path.string(), "online", &error)) << error;
+  Packet packet = fullPacket(streams, 0, secToNs(20));
+  std::map<std::string, std::vector<uint8_t>> published;
+  for (const StreamSpec& spec : streams) {
+    if (spec.kind != SampleKind::kImage) continue;
+    auto& frame = std::get<ImageFrame>(*packet.samples[spec.index]);
+    auto jpeg = std::make_shared<std::vector<uint8_t>>();
+    cv::imencode(".jpg", frame.bgr, *jpeg, {cv::IMWRITE_JPEG_QUALITY, 80});
+    published[spec.id] = *jpeg;
+    frame.width = frame.bgr.cols;
+    frame.height = frame.bgr.rows;
+    frame.bgr = cv::Mat();  // as received: bytes only
+    frame.jpeg_data = jpeg->data();
+    frame.jpeg_size = jpeg->size();
+    frame.owner = jpeg;
+  }
+  PngEncoder encoder(PngBackend::kLibdeflate, 1);
+  NonFiniteCounter nf;
+  uint64_t bytes = 0;
+  ASSERT_TRUE(writer.writeFrame(packet, &encoder, &nf, &bytes, &error)) << error;
+  for (const auto& [id, jpeg] : published) {
+    const cv::Mat png = cv::imread((fs::path(writer.clipDir()) / "image" / id / "0.png").string(),
+                                   cv::IMREAD_UNCHANGED);
+    ASSERT_EQ(png.type(), CV_8UC3) << id;
+    EXPECT_EQ(cv::norm(png, cv::imdecode(jpeg, cv::IMREAD_COLOR), cv::NORM_INF), 0.0) << id;
+  }
+  // A JPEG that does not decode fails the frame, naming the camera (the frame is then removed).
+  auto& left = std::get<ImageFrame>(*packet.samples[0]);
+  auto garbage = std::make_shared<std::vector<uint8_t>>(left.jpeg_data, left.jpeg_data + 40);
+  garbage->resize(300, 0x55);
+  left.jpeg_data = garbage->data();
+  left.jpeg_size = garbage->size();
+  left.owner = garbage;
+  packet.seq = 1;
+  EXPECT_FALSE(writer.writeFrame(packet, &encoder, &nf, &bytes, &error));
+  EXPECT_NE(error.find("left image of packet 1"), std::string::npos) << error;
 }
 
 TEST(ReportStats, SummaryMatchesHandComputedValues) {

@@ -61,6 +61,28 @@ TEST(StreamTable, MonoSideAndContactSelection) {
   EXPECT_FALSE(find(streams, "PSM2/contact")->required);
 }
 
+TEST(StreamTable, CompressedCamerasUseImageTransportsTopic) {
+  StreamSelection selection;
+  selection.side_camera = true;
+  selection.image_transport = ImageTransport::kCompressed;  // grabbers on the endoscope
+  selection.side_image_transport = ImageTransport::kRaw;     // a USB side camera
+  const auto streams = buildStreams(selection);
+  EXPECT_EQ(find(streams, "left")->topic, "/endoscope/left/image_raw/compressed");
+  EXPECT_EQ(find(streams, "right")->topic, "/endoscope/right/image_raw/compressed");
+  EXPECT_EQ(find(streams, "left")->image_transport, ImageTransport::kCompressed);
+  EXPECT_EQ(find(streams, "left")->info_topic, "/endoscope/left/camera_info");  // unchanged
+  EXPECT_EQ(find(streams, "side")->topic, "/side/image_raw");
+  EXPECT_EQ(find(streams, "side")->image_transport, ImageTransport::kRaw);
+  EXPECT_EQ(find(streams, "left")->file_stem, "left");
+  ImageTransport transport;
+  EXPECT_TRUE(parseImageTransport("compressed", &transport));
+  EXPECT_EQ(transport, ImageTransport::kCompressed);
+  EXPECT_STREQ(imageTransportName(transport), "compressed");
+  EXPECT_TRUE(parseImageTransport("raw", &transport));
+  EXPECT_EQ(transport, ImageTransport::kRaw);
+  EXPECT_FALSE(parseImageTransport("theora", &transport));
+}
+
 TEST(StreamTable, JoinTopicNormalizesSlashes) {
   EXPECT_EQ(joinTopic("/a/", "/b"), "/a/b");
   EXPECT_EQ(joinTopic("a", "b/c"), "/a/b/c");

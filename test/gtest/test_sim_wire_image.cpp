@@ -1,6 +1,8 @@
-// WireImage: the pre-serialized frame deserializes to the sensor_msgs/Image it stands for.
+// WireImage / WireCompressedImage: the pre-serialized frame deserializes to the message it stands
+// for.
 #include <gtest/gtest.h>
 
+#include <sensor_msgs/CompressedImage.h>
 #include <sensor_msgs/Image.h>
 
 #include "surgsync/sim/wire_image.h"
@@ -43,6 +45,37 @@ TEST(SimWireImage, PoolReusesOnlyBuffersNobodyHolds) {
   held.reset();
   EXPECT_EQ(pool.acquire().pixels(), first_pixels);
   EXPECT_EQ(pool.size(), 2u);
+}
+
+TEST(SimWireCompressedImage, RepublishedWithANewHeaderAndCopiedWhileHeld) {
+  const std::vector<uint8_t> jpeg = {0xFF, 0xD8, 1, 2, 3, 0xFF, 0xD9};
+  WireCompressedImage wire = makeWireCompressedImage("side_camera", "bgr8; jpeg compressed bgr8", jpeg);
+  ros::Time stamp;
+  stamp.fromNSec(1'796'000'000'987'654'321ULL);
+  wire.setHeader(7, stamp);
+  const ros::SerializedMessage serialized = ros::serialization::serializeMessage(wire);
+  EXPECT_EQ(serialized.buf.get(), wire.buffer.get());  // no copy
+  sensor_msgs::CompressedImage image;
+  ros::serialization::deserializeMessage(serialized, image);
+  EXPECT_EQ(image.header.seq, 7u);
+  EXPECT_EQ(image.header.stamp, stamp);
+  EXPECT_EQ(image.header.frame_id, "side_camera");
+  EXPECT_EQ(image.format, "bgr8; jpeg compressed bgr8");
+  EXPECT_EQ(image.data, jpeg);
+  EXPECT_EQ(std::string(ros::message_traits::md5sum<WireCompressedImage>()),
+            ros::message_traits::md5sum<sensor_msgs::CompressedImage>());
+  // Still held (a send queue): the copy gets the next header, the held bytes keep theirs.
+  EXPECT_TRUE(wire.inUse());
+  WireCompressedImage next = wire.copy();
+  EXPECT_FALSE(next.inUse());
+  next.setHeader(8, stamp + ros::Duration(0.1));
+  sensor_msgs::CompressedImage held;
+  ros::serialization::deserializeMessage(serialized, held);
+  EXPECT_EQ(held.header.seq, 7u);
+  sensor_msgs::CompressedImage copied;
+  ros::serialization::deserializeMessage(ros::serialization::serializeMessage(next), copied);
+  EXPECT_EQ(copied.header.seq, 8u);
+  EXPECT_EQ(copied.data, jpeg);
 }
 
 }  // namespace

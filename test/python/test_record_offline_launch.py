@@ -1,5 +1,6 @@
 """launch/record_offline.launch: every argument reaches its raw_logger parameter (roslaunch
 --dump-params needs no master); sim:=true adds the simulator and the contact bridge."""
+import os
 import pathlib
 import shutil
 import subprocess
@@ -7,13 +8,18 @@ import subprocess
 import pytest
 import yaml
 
+from conftest import NO_WORKSPACE_ENV
+
 LAUNCH = pathlib.Path(__file__).resolve().parents[2] / "launch" / "record_offline.launch"
 
 
 def _roslaunch(*args):
     if shutil.which("roslaunch") is None or subprocess.run(["rospack", "find", "surgsync"],
                                                            capture_output=True).returncode != 0:
-        pytest.skip("surgsync is not on ROS_PACKAGE_PATH: source the workspace (make test does)")
+        message = "surgsync is not on ROS_PACKAGE_PATH: source the workspace (make test does)"
+        if os.environ.get(NO_WORKSPACE_ENV):
+            pytest.skip(f"{message}; skipped because {NO_WORKSPACE_ENV} is set")
+        pytest.fail(f"{message}, or set {NO_WORKSPACE_ENV}=1 where the workspace is not built on purpose")
     result = subprocess.run(["roslaunch", *args, str(LAUNCH)], capture_output=True, text=True, timeout=60)
     assert result.returncode == 0, result.stderr
     return result.stdout
@@ -39,6 +45,14 @@ def test_every_argument_sets_its_parameter():
                 "task": "suturing", "codec": "ffv1"}
     for name, value in expected.items():
         assert params[f"/raw_logger/{name}"] == value, name
+
+
+def test_image_transport_reaches_the_logger_and_the_simulator():
+    assert _params()["/raw_logger/image_transport"] == "raw"
+    params = _params("sim:=true", "image_transport:=compressed")
+    assert params["/raw_logger/image_transport"] == "compressed"
+    assert params["/camera_sim/image_transport"] == "compressed"
+    assert params["/camera_sim/compressed_replay_frames"] == 60  # config/sim.yaml
 
 
 def test_sim_adds_the_simulator_and_contact_bridge():

@@ -115,18 +115,25 @@ def test_unknown_camera_and_arm_are_clear_errors():
         ground_truth.true_tip_pixel("ECM", 0, "left")
 
 
-def _log_bytes(topics, records, tail=b""):
-    header = publish_log.MAGIC + struct.pack("<II", publish_log.VERSION, len(topics))
+def _log_bytes(topics, records, tail=b"", version=publish_log.VERSION):
+    header = publish_log.MAGIC + struct.pack("<II", version, len(topics))
     for topic in topics:
         header += struct.pack("<H", len(topic)) + topic.encode()
-    return header + b"".join(struct.pack("<Iqqq", *r) for r in records) + tail
+    # version 2 records: the four fields of version 1, then pixel_ns (= sample_ns), loop_index -1
+    packed = (struct.pack("<Iqqq", *r) if version == 1 else struct.pack("<Iqqqqi", *r, r[2], -1)
+              for r in records)
+    return header + b"".join(packed) + tail
 
 
-def test_publish_log_reader(tmp_path):
+@pytest.mark.parametrize("version", [1, 2])
+def test_publish_log_reader(tmp_path, version):
     path = tmp_path / "log.bin"
     records = [(0, 100, 100, 150), (1, 100, 100, 160), (0, 0, 200, 250), (0, 300, 300, 350)]
-    path.write_bytes(_log_bytes(["/PSM1/measured_cp", "/PSM1/measured_js"], records, b"\x01\x02"))
+    path.write_bytes(_log_bytes(["/PSM1/measured_cp", "/PSM1/measured_js"], records, b"\x01\x02",
+                                version))
     log = publish_log.read_publish_log(path)
+    assert list(log.topic_records("/PSM1/measured_cp")["pixel_ns"]) == [100, 200, 300]
+    assert list(log.records["loop_index"]) == [-1] * 4
     assert log.topics == ("/PSM1/measured_cp", "/PSM1/measured_js")
     assert log.truncated_bytes == 2
     assert log.counts() == {"/PSM1/measured_cp": 3, "/PSM1/measured_js": 1}
@@ -146,3 +153,26 @@ def test_publish_log_rejects_other_files_and_versions(tmp_path):
     newer.write_bytes(publish_log.MAGIC + struct.pack("<II", 9, 0))
     with pytest.raises(publish_log.PublishLogError, match="version 9"):
         publish_log.read_publish_log(newer)
+
+
+def test_replayed_frame_truth_comes_from_the_stamp_and_is_checked_by_the_time_code(tmp_path):
+    # camera_sim replaying a 2-frame JPEG loop at 10 Hz: frame k shows the capture time of loop
+    # frame (k - base) mod 2; its true capture time is its own (the stamp's, 20 ms earlier).
+    topic = "/endoscope/left/image_raw/compressed"
+    base_ns, period_ns, latency_ns = 1_000_000_000, 100_000_000, 20_000_000
+    header = publish_log.MAGIC + struct.pack("<II", 2, 1) + struct.pack("<H", len(topic)) + topic.encode()
+    body = b""
+    for k in range(5):
+        t_c = base_ns + k * period_ns
+        body += struct.pack("<Iqqqqi", 0, t_c + latency_ns, t_c, t_c + latency_ns,
+                            base_ns + (k % 2) * period_ns, k % 2)
+    path = tmp_path / "replay.bin"
+    path.write_bytes(header + body)
+    log = publish_log.read_publish_log(path)
+    stamp_ns = base_ns + 3 * period_ns + latency_ns
+    assert log.true_capture_ns(topic, stamp_ns) == base_ns + 3 * period_ns
+    assert log.true_capture_ns(topic, stamp_ns, pixel_ns=base_ns + period_ns) == base_ns + 3 * period_ns
+    with pytest.raises(publish_log.FrameTruthError, match="shows time code"):
+        log.true_capture_ns(topic, stamp_ns, pixel_ns=base_ns)  # loop frame 0's pixels: wrong frame
+    with pytest.raises(publish_log.FrameTruthError, match="no frame stamped"):
+        log.true_capture_ns(topic, stamp_ns + 1)

@@ -17,6 +17,8 @@ CASES = {
     "bad_png_level": (["_png_compression:=12"], "~png_compression must be in 0..9"),
     "bad_skill_level": (["_skill_level:=novice"], "~skill_level 'novice' is not one of"),
     "bad_dataset": (["_dataset:=offline_data"], "~dataset 'offline_data' must be a folder name"),
+    "bad_image_transport": (["_image_transport:=theora"], "~image_transport 'theora' is unknown"),
+    "bad_side_image_transport": (["_side_image_transport:=png"], "~side_image_transport 'png' is unknown"),
 }
 
 

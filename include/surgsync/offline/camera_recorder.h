@@ -1,6 +1,8 @@
 // One camera of the raw logger: frames are queued by the ROS callback (no copy, no encoding on the
 // callback thread) and encoded by a worker thread into one video file plus its timetable. The queue
 // is bounded; a frame that finds it full is dropped, counted and reported through `on_drop`.
+// A compressed frame (JPEG from the camera) goes to VideoEncoder::writeJpeg: the mjpeg codec
+// stores its bytes unchanged, ffv1 decodes it first.
 #pragma once
 
 #include <atomic>
@@ -21,7 +23,7 @@
 namespace surgsync {
 namespace offline {
 
-enum class FrameDropReason { QueueFull, SizeChanged, EncoderError };
+enum class FrameDropReason { QueueFull, SizeChanged, EncoderError, UndecodableJpeg };
 const char* frameDropReasonName(FrameDropReason reason);
 
 struct CameraRecorderOptions {

@@ -2,9 +2,11 @@
 // the codecs, their file extensions and whether a crash leaves the file readable frame by frame.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <memory>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -31,12 +33,23 @@ struct EncodedFrameLocation {
   int64_t byte_size = -1;
 };
 
+// A received JPEG that does not decode (writeJpeg of an encoder that needs pixels): that frame is
+// lost, the encoder is still usable.
+class FrameDecodeError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
 class VideoEncoder {
  public:
   virtual ~VideoEncoder() = default;
   // Opens the file on the first frame (its size fixes the video's size). Throws on I/O errors.
   virtual void open(const std::string& path, int width, int height, double fps) = 0;
   virtual EncodedFrameLocation write(const cv::Mat& bgr) = 0;
+  // A frame that arrived as JPEG (a compressed camera). This default decodes it and calls write()
+  // (throws FrameDecodeError when it does not decode); the mjpeg encoder appends the bytes as
+  // they are, neither decoded nor re-encoded.
+  virtual EncodedFrameLocation writeJpeg(const uint8_t* data, size_t size);
   virtual void close() = 0;
   virtual uint64_t bytesWritten() const = 0;
 };

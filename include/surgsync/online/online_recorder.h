@@ -11,6 +11,7 @@
 #pragma once
 
 #include <atomic>
+#include <condition_variable>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -27,6 +28,7 @@
 #include "surgsync/online/packet_queue.h"
 #include "surgsync/online/png_effort_control.h"
 #include "surgsync/online/recording_report.h"
+#include "surgsync/online/synced_publisher.h"
 #include "surgsync/recorder/recording.h"
 #include "surgsync/recorder/subscriber_set.h"
 
@@ -61,7 +63,7 @@ class OnlineRecorder : public recorder::Recording {
   void onSample(const recorder::StreamSpec& spec, recorder::Sample&& sample);
   void onCameraInfo(const recorder::StreamSpec& spec, const recorder::CameraCalibration& info);
   void syncLoop();
-  void emit(std::vector<Policy::Match>&& matches);
+  void emit(std::vector<Policy::Match>&& matches, int64_t decided_after_ns);
   void writerLoop();
   void printStatus(double elapsed_s);
   bool copyConfiguredCalibration(std::string* error);
@@ -86,6 +88,11 @@ class OnlineRecorder : public recorder::Recording {
   int64_t latest_receive_ns_ = 0;  // newest receive time handed to the policy (its clock)
   std::map<std::string, size_t> measured_js_stream_;  // arm -> stream index of its measured_js
   std::map<std::string, double> measured_frequency_hz_;  // sync thread only
+
+  std::unique_ptr<SyncedPublisher> synced_;  // ~publish_synced
+  std::mutex sync_wake_mutex_;
+  std::condition_variable sync_wake_;
+  bool sample_arrived_ = false;  // under sync_wake_mutex_
 
   std::atomic<bool> sync_running_{false};
   std::thread sync_thread_;

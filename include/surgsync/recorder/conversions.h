@@ -9,10 +9,12 @@
 #include <geometry_msgs/TwistStamped.h>
 #include <ros/time.h>
 #include <sensor_msgs/CameraInfo.h>
+#include <sensor_msgs/CompressedImage.h>
 #include <sensor_msgs/Image.h>
 #include <sensor_msgs/JointState.h>
 #include <sensor_msgs/Joy.h>
 
+#include "surgsync/recorder/jpeg.h"  // decodeToBgr(), readJpegSize()
 #include "surgsync/recorder/samples.h"
 
 namespace surgsync {
@@ -34,6 +36,13 @@ CameraCalibration fromCameraInfo(const sensor_msgs::CameraInfo& msg);
 // reason in *error for an unsupported encoding.
 bool fromImage(const sensor_msgs::ImageConstPtr& msg, int64_t receive_ns, ImageFrame* out,
                std::string* error);
+// A JPEG sensor_msgs/CompressedImage (format "jpeg", or image_transport's "bgr8; jpeg compressed
+// bgr8"; an empty format when the bytes are a JPEG) as a compressed ImageFrame: the JPEG bytes are
+// not copied (the frame holds the message; jpeg_size ends at the end-of-image marker, padding
+// after it left out), width/height come from the JPEG header, bgr stays empty. Returns false with
+// a reason for PNG or any other format and for data that is not a complete JPEG.
+bool fromCompressedImage(const sensor_msgs::CompressedImageConstPtr& msg, int64_t receive_ns,
+                         ImageFrame* out, std::string* error);
 
 }  // namespace recorder
 }  // namespace surgsync

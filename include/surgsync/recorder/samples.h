@@ -4,6 +4,7 @@
 #pragma once
 
 #include <array>
+#include <cstddef>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -40,14 +41,27 @@ struct KinematicSample {
   std::variant<JointStateData, PoseData, TwistData> data;
 };
 
-// One camera frame, always 8-bit 3-channel BGR. `bgr` may point into the received message's
-// buffer; `owner` keeps that buffer alive for as long as the frame is.
+// One camera frame in one of two forms:
+// - raw: `bgr` is 8-bit 3-channel BGR, possibly pointing into the received message's buffer;
+// - compressed (a sensor_msgs/CompressedImage, JPEG): `jpeg_data`/`jpeg_size` point into the
+//   received message's bytes (no copy) and `bgr` stays empty until someone decodes it
+//   (decodeToBgr() in surgsync/recorder/jpeg.h).
+// `owner` keeps the message buffer alive for as long as the frame is. width/height are known in
+// both forms (a compressed frame's come from its JPEG header, without decoding).
 struct ImageFrame {
   int64_t stamp_ns = 0;
   int64_t receive_ns = 0;
   std::string frame_id;
   cv::Mat bgr;
+  const uint8_t* jpeg_data = nullptr;
+  size_t jpeg_size = 0;
+  int width = 0;
+  int height = 0;
   std::shared_ptr<const void> owner;
+
+  bool isCompressed() const { return jpeg_data != nullptr; }
+  // The frame's size: bgr's when it has pixels, else the JPEG header's.
+  cv::Size size() const { return bgr.empty() ? cv::Size(width, height) : bgr.size(); }
 };
 
 // The latched contact state of one PSM: holds from stamp_ns until the next sample.

@@ -41,6 +41,14 @@ struct CameraRow {
 };
 
 const std::vector<CameraRow>& cameraTable();
+
+// How a camera's images arrive (image_transport's names): kRaw, sensor_msgs/Image on
+// <ns>/<camera>/image_raw; kCompressed, JPEG sensor_msgs/CompressedImage on
+// <ns>/<camera>/image_raw/compressed (an MJPEG grabber, or image_transport's compressed plugin).
+enum class ImageTransport { kRaw, kCompressed };
+const char* imageTransportName(ImageTransport transport);  // "raw", "compressed"
+// "raw" / "compressed" -> the value; false for anything else.
+bool parseImageTransport(const std::string& text, ImageTransport* out);
 const CameraRow& cameraRow(CameraId id);
 
 // The arms the recorders know, and which of them are PSMs.
@@ -56,6 +64,8 @@ struct StreamSelection {
   bool side_camera = false;
   std::string side_ns = "/side";
   std::vector<std::string> contact_arms;  // PSMs with a contact sensor: /<PSM>/contact
+  ImageTransport image_transport = ImageTransport::kRaw;       // the stereo cameras
+  ImageTransport side_image_transport = ImageTransport::kRaw;  // the side camera
 };
 
 // One concrete stream of a recording, derived from a table row and the selection.
@@ -68,6 +78,7 @@ struct StreamSpec {
   const ArmTopicRow* arm_row = nullptr;     // set for arm topics
   const CameraRow* camera_row = nullptr;    // set for cameras
   std::string info_topic;                   // cameras: <ns>/.../camera_info
+  ImageTransport image_transport = ImageTransport::kRaw;  // cameras: how `topic` carries images
   bool required = true;   // false: side camera and contact (optional, may be absent)
   std::string file_stem;  // flat file name for per-topic logs: "PSM1_local_measured_cp", "left"
 };

@@ -1,7 +1,9 @@
 // Subscribes (at start, never lazily) to every stream of a recording and delivers plain samples.
 // Callbacks run on the ROS spinner threads, possibly several at once: they must be thread-safe and
 // must not block (hand the sample over and return). A bgr8 image is not copied: the ImageFrame
-// holds the message's pointer (in a nodelet manager, the publisher's own buffer).
+// holds the message's pointer (in a nodelet manager, the publisher's own buffer). A compressed
+// camera (StreamSpec::image_transport) is subscribed as sensor_msgs/CompressedImage and delivered
+// undecoded (the frame points at the message's JPEG bytes).
 #pragma once
 
 #include <atomic>
@@ -47,7 +49,8 @@ class SubscriberSet {
   const std::vector<StreamSpec>& streams() const { return streams_; }
   uint64_t messageCount(int stream_index) const;
   uint64_t cameraInfoCount(int stream_index) const;
-  // Messages that could not be converted (bad encoding, unknown *_cp type, empty Joy).
+  // Messages that could not be converted (bad encoding, PNG or non-JPEG compressed image, unknown
+  // *_cp type, empty Joy).
   uint64_t rejectedCount(int stream_index) const;
   // Topics (image and camera_info) that have received nothing so far.
   std::vector<std::string> silentTopics() const;

@@ -3,6 +3,10 @@
 // the side camera. Each camera renders and publishes on its own thread. Frame k is rendered for its capture time t_c and published at
 // header.stamp = t_c + latency + jitter, not before that wall time (a capture card delivers late).
 // A stream that falls more than a frame behind drops frames rather than publishing old ones.
+// With ~image_transport compressed it publishes JPEG sensor_msgs/CompressedImage on
+// <camera>/image_raw/compressed instead (an MJPEG grabber's stand-in): encoded per frame, or with
+// ~compressed_replay_frames N > 0 replayed from N frames per camera encoded once at start (near
+// zero CPU; ground truth in the publish log, see jpeg_replay.h).
 // Parameters: config/sim.yaml. Node: nodes/camera_sim.cpp; nodelet (zero copy to recorders in the
 // same manager): src/nodelets/camera_sim_nodelet.cpp.
 #pragma once
@@ -16,6 +20,7 @@
 #include <sensor_msgs/CameraInfo.h>
 #include <sensor_msgs/Image.h>
 
+#include "surgsync/sim/jpeg_replay.h"
 #include "surgsync/sim/publish_log.h"
 #include "surgsync/sim/scene_renderer.h"
 #include "surgsync/sim/schedule.h"
@@ -60,13 +65,19 @@ class CameraSimNode {
     uint32_t log_id = 0;
     std::atomic<int64_t> published{0};
     std::atomic<int64_t> dropped{0};
-    std::atomic<int64_t> render_ns{0};   // time spent rendering, for the rate log
+    std::atomic<int64_t> render_ns{0};   // time spent rendering (and JPEG encoding), for the rate log
     std::atomic<int64_t> publish_ns{0};  // time spent in publish()
+    // Compressed modes: rendered here, then encoded (live) or replayed from `replay`.
+    cv::Mat render_buffer;
+    std::vector<uint8_t> jpeg;                     // live: the frame being published
+    std::unique_ptr<JpegReplayLoop> replay;        // replay: the loop, made on the camera's thread
+    std::vector<WireCompressedImage> replay_wire;  // replay, kWire: loop frame j serialized once
   };
   struct CameraStream {
     std::string name;  // stereo, side
     std::unique_ptr<FrameSchedule> schedule;
     double rate_hz = 0;
+    int64_t replay_base_k = 0;  // replay: loop frame 0 stands for this schedule frame (both views)
     std::vector<std::unique_ptr<CameraView>> views;
   };
 
@@ -76,11 +87,19 @@ class CameraSimNode {
   void cameraLoop(const CameraStream& stream, CameraView& view, int jitter_stream);
   // Renders frame k into a fresh message (kShared) or a free wire buffer (kWire) and publishes it.
   void renderAndPublish(const CameraStream& stream, CameraView& view, int64_t k, int jitter_stream);
+  // Compressed modes: the JPEG of frame k (encoded now, or the replay loop's) with a fresh stamp.
+  void publishCompressed(const CameraStream& stream, CameraView& view, int64_t k, int jitter_stream);
+  // Replay mode: renders and encodes the view's loop (on its camera thread, before publishing).
+  void prepareReplay(const CameraStream& stream, CameraView& view);
+  bool readTransport();
   void logRates(const ros::WallTimerEvent& event);
 
   ros::NodeHandle nh_;
   ros::NodeHandle private_nh_;
   ImageMessages messages_;
+  bool compressed_ = false;  // ~image_transport compressed
+  int jpeg_quality_ = 90;
+  int replay_frames_ = 0;    // ~compressed_replay_frames; 0: encode every frame
   std::atomic<bool> running_{false};
   uint64_t seed_ = 0;
   std::string hand_eye_dir_;

@@ -8,6 +8,7 @@
 
 #include <boost/shared_array.hpp>
 #include <ros/ros.h>
+#include <sensor_msgs/CompressedImage.h>
 #include <sensor_msgs/Image.h>
 
 namespace surgsync {
@@ -26,6 +27,23 @@ struct WireImage {
 };
 
 WireImage makeWireImage(const std::string& frame_id, int width_px, int height_px);
+
+// A sensor_msgs/CompressedImage in its serialized form: a replayed JPEG is serialized once and
+// republished with a new header each time (no copy, no encoding).
+struct WireCompressedImage {
+  boost::shared_array<uint8_t> buffer;  // uint32 length prefix, then the serialized message
+  uint32_t num_bytes = 0;
+  uint32_t stamp_offset = 0;  // header.seq, then stamp.sec, stamp.nsec
+
+  void setHeader(uint32_t seq, const ros::Time& stamp);
+  // True while roscpp still holds the buffer (a send queue): it must not be rewritten then.
+  bool inUse() const { return buffer.use_count() > 1; }
+  // The same message in a buffer of its own (for when this one is still in use).
+  WireCompressedImage copy() const;
+};
+
+WireCompressedImage makeWireCompressedImage(const std::string& frame_id, const std::string& format,
+                                            const std::vector<uint8_t>& data);
 
 class WireImagePool {
  public:
@@ -65,12 +83,37 @@ struct Definition<surgsync::sim::WireImage> {
 };
 template <>
 struct HasHeader<surgsync::sim::WireImage> : TrueType {};
+
+template <>
+struct MD5Sum<surgsync::sim::WireCompressedImage> {
+  static const char* value() { return MD5Sum<sensor_msgs::CompressedImage>::value(); }
+  static const char* value(const surgsync::sim::WireCompressedImage&) { return value(); }
+};
+template <>
+struct DataType<surgsync::sim::WireCompressedImage> {
+  static const char* value() { return DataType<sensor_msgs::CompressedImage>::value(); }
+  static const char* value(const surgsync::sim::WireCompressedImage&) { return value(); }
+};
+template <>
+struct Definition<surgsync::sim::WireCompressedImage> {
+  static const char* value() { return Definition<sensor_msgs::CompressedImage>::value(); }
+  static const char* value(const surgsync::sim::WireCompressedImage&) { return value(); }
+};
+template <>
+struct HasHeader<surgsync::sim::WireCompressedImage> : TrueType {};
 }  // namespace message_traits
 
 namespace serialization {
 template <>
 inline SerializedMessage serializeMessage<surgsync::sim::WireImage>(
     const surgsync::sim::WireImage& image) {
+  SerializedMessage m(image.buffer, image.num_bytes);
+  m.message_start = image.buffer.get() + 4;
+  return m;
+}
+template <>
+inline SerializedMessage serializeMessage<surgsync::sim::WireCompressedImage>(
+    const surgsync::sim::WireCompressedImage& image) {
   SerializedMessage m(image.buffer, image.num_bytes);
   m.message_start = image.buffer.get() + 4;
   return m;

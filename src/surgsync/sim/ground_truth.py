@@ -1,8 +1,11 @@
 """Ground truth of the simulator for tests and benchmarks (no ROS needed).
 
-- ``decode_capture_time_ns(image_bgr)``: the true capture time t_c written in a frame's time-code
-  stripe (the layout is documented in include/surgsync/sim/time_code.h; this is its Python
-  decoder, ``encode_time_code`` its encoder).
+- ``decode_capture_time_ns(image_bgr)``: the capture time written in a frame's time-code stripe
+  (the layout is documented in include/surgsync/sim/time_code.h; this is its Python decoder,
+  ``encode_time_code`` its encoder). It is the frame's true capture time t_c, except for frames
+  camera_sim replays from its JPEG loop (``compressed_replay_frames``): those show an earlier pass's
+  pixels under a fresh stamp, and their truth comes from the publish log by stamp,
+  ``surgsync.sim.publish_log.PublishLog.true_capture_ns(topic, stamp_ns, decoded_ns)``.
 - ``true_tip_pixel(arm, t_ns, camera)``: where the tool tip of a PSM really was in a camera's
   image at time t_ns (the centre of the disc camera_sim draws).
 - ``in_contact(arm, t_ns)``: the simulated contact input's true state.
@@ -78,7 +81,8 @@ def encode_time_code(t_ns: int, image_bgr: np.ndarray) -> None:
 
 
 def decode_capture_time_ns(image_bgr: np.ndarray) -> int:
-    """The capture time t_c (int ns) encoded in a simulator frame; TimeCodeError if unreadable."""
+    """The capture time (int ns) encoded in a simulator frame (t_c, or for a replayed JPEG frame
+    its pixel time: see the module docstring); TimeCodeError if unreadable."""
     image = np.asarray(image_bgr)
     if image.ndim != 3 or image.shape[2] != 3 or image.dtype != np.uint8 or image.size == 0:
         raise TimeCodeError("time code: expected a non-empty 8-bit 3-channel (BGR) image")

@@ -1,0 +1,32 @@
+// JPEG helpers for compressed camera frames (sensor_msgs/CompressedImage, format jpeg): the image
+// size read from the JPEG header without decoding, the end of the image data, and the one decode
+// to BGR the recorders use. No ROS: the raw logger's pure library uses them too.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <string>
+
+#include <opencv2/core.hpp>
+
+#include "surgsync/recorder/samples.h"
+
+namespace surgsync {
+namespace recorder {
+
+// Width and height from the first start-of-frame (SOF0..SOF15) segment of a JPEG, walking the
+// marker segments from SOI (cost: a few header bytes, no decoding). Returns false with a reason
+// when the data is not a JPEG (no SOI), is cut short, or reaches the scan before any SOF.
+bool readJpegSize(const uint8_t* data, size_t size, int* width, int* height, std::string* error);
+
+// The number of bytes up to and including the last end-of-image marker (FF D9); 0 when there is
+// none. Bytes after it are padding some grabbers append; the raw logger does not store them.
+size_t jpegLengthToEndOfImage(const uint8_t* data, size_t size);
+
+// The frame as 8-bit BGR: a raw frame's own pixels (shared, no copy), a compressed frame's JPEG
+// decoded (cv::imdecode, IMREAD_COLOR: a grey JPEG gives three equal channels). Returns false with
+// a reason when the JPEG does not decode or decodes to another size than its header says.
+bool decodeToBgr(const ImageFrame& frame, cv::Mat* bgr, std::string* error);
+
+}  // namespace recorder
+}  // namespace surgsync

@@ -59,11 +59,21 @@ def _search_dirs(ld_library_path: str, cmake_prefix_path: str) -> List[pathlib.P
 
 def find_library() -> pathlib.Path:
     """The library file to load, or PngLibraryNotFoundError saying where it was looked for."""
-    return _find_library(os.environ.get(LIBRARY_ENV, ""), os.environ.get("LD_LIBRARY_PATH", ""),
-                         os.environ.get("CMAKE_PREFIX_PATH", ""))
+    found = _find_library_cached(os.environ.get(LIBRARY_ENV, ""), os.environ.get("LD_LIBRARY_PATH", ""),
+                                 os.environ.get("CMAKE_PREFIX_PATH", ""))
+    if isinstance(found, PngLibraryNotFoundError):
+        raise found
+    return found
 
 
-@functools.lru_cache(maxsize=16)  # per environment: no file-system search per frame
+@functools.lru_cache(maxsize=16)  # per environment: no file-system search per frame, found or not
+def _find_library_cached(override: str, ld_library_path: str, cmake_prefix_path: str):
+    try:
+        return _find_library(override, ld_library_path, cmake_prefix_path)
+    except PngLibraryNotFoundError as err:
+        return err
+
+
 def _find_library(override: str, ld_library_path: str, cmake_prefix_path: str) -> pathlib.Path:
     if override:
         path = pathlib.Path(override)

@@ -253,7 +253,7 @@ class RawRecording:
     def _drop_unordered_samples(self, log: KinLog, log_path: pathlib.Path) -> KinLog:
         """The log without clock jumps, duplicated and out-of-order samples (one note says how many);
         RawLogError when they are too many to be dVRK glitches."""
-        keep, jumped = ordered_sample_mask(log.stamps_ns, log.receive_ns)
+        keep, jumped, out_of_line = ordered_sample_mask(log.stamps_ns, log.receive_ns)
         dropped = len(keep) - int(np.count_nonzero(keep))
         if dropped == 0:
             return log
@@ -265,7 +265,8 @@ class RawRecording:
                               "order, duplicated or far ahead of their arrival: corrupt log or mixed-up files")
         self.notes.append(f"{log_path.name}: {dropped} sample(s) ignored: {jumped} stamped more than "
                           f"{STAMP_AHEAD_LIMIT_NS // 1_000_000} ms ahead of their arrival (clock jump), "
-                          f"{dropped - jumped} not after the previous sample (duplicated or out of order)")
+                          + (f"{out_of_line} stamped far from the samples around them, " if out_of_line else "") +
+                          f"{dropped - jumped - out_of_line} not after the previous sample (duplicated or out of order)")
         return dataclasses.replace(log, stamps_ns=log.stamps_ns[keep], receive_ns=log.receive_ns[keep],
                                    values=log.values[keep])
 
@@ -277,16 +278,44 @@ class RawRecording:
         return spans
 
 
+#: A sample is out of line when its stamp is this far from where its neighbours in arrival order
+#: put it (at least OUT_OF_LINE_MIN_NS, or OUT_OF_LINE_STEPS median sample periods).
+OUT_OF_LINE_MIN_NS = 50_000_000
+OUT_OF_LINE_STEPS = 20
+OUT_OF_LINE_HALF_WINDOW = 5
+
+
+def out_of_line_mask(stamps_ns: np.ndarray) -> np.ndarray:
+    """True for samples whose stamp is far from the ones received around them: the median of the
+    2 x OUT_OF_LINE_HALF_WINDOW neighbours, each shifted by its distance in samples times the
+    median period. A single sample stamped ahead (under the clock-jump limit) or behind is out of
+    line; a pause or a burst is not (the neighbours on either side agree with each other)."""
+    n = len(stamps_ns)
+    half = OUT_OF_LINE_HALF_WINDOW
+    if n < 2 * half + 1:
+        return np.zeros(n, dtype=bool)
+    steps = np.diff(stamps_ns)
+    step_ns = float(np.median(steps[steps > 0])) if np.any(steps > 0) else 0.0
+    detrended = stamps_ns.astype(np.float64) - step_ns * np.arange(n)
+    padded = np.concatenate([np.full(half, detrended[0]), detrended, np.full(half, detrended[-1])])
+    windows = np.lib.stride_tricks.sliding_window_view(padded, 2 * half + 1)
+    neighbours = np.delete(windows, half, axis=1)  # the sample itself does not vote
+    expected = np.median(neighbours, axis=1)
+    return np.abs(detrended - expected) > max(OUT_OF_LINE_MIN_NS, OUT_OF_LINE_STEPS * step_ns)
+
+
 def ordered_sample_mask(stamps_ns: np.ndarray, receive_ns: np.ndarray):
-    """(keep mask, number of jumped samples): a sample is kept when its stamp is not far ahead of its
-    arrival (delay STAMP_AHEAD_LIMIT_NS below the usual shortest) and is above every kept stamp before it."""
+    """(keep mask, number of jumped samples, number out of line): a sample is kept when its stamp is
+    not far ahead of its arrival (delay STAMP_AHEAD_LIMIT_NS below the usual shortest), not out of
+    line with its neighbours (out_of_line_mask), and above every kept stamp before it."""
     delays_ns = receive_ns.astype(np.int64) - stamps_ns
     jumped = delays_ns < np.percentile(delays_ns, USUAL_DELAY_PERCENTILE) - STAMP_AHEAD_LIMIT_NS
-    candidates = np.where(jumped, np.iinfo(np.int64).min, stamps_ns)
-    # Kept: strictly above the running maximum of the (non-jumped) stamps before it.
+    out_of_line = out_of_line_mask(stamps_ns) & ~jumped
+    candidates = np.where(jumped | out_of_line, np.iinfo(np.int64).min, stamps_ns)
+    # Kept: strictly above the running maximum of the (plausible) stamps before it.
     previous_max = np.concatenate([[np.iinfo(np.int64).min], np.maximum.accumulate(candidates)[:-1]])
-    keep = ~jumped & (stamps_ns > previous_max)
-    return keep, int(np.count_nonzero(jumped))
+    keep = ~jumped & ~out_of_line & (stamps_ns > previous_max)
+    return keep, int(np.count_nonzero(jumped)), int(np.count_nonzero(out_of_line))
 
 
 def _cut_short_reason(report_path: pathlib.Path) -> str:

@@ -220,6 +220,20 @@ def test_out_of_order_duplicated_and_jumped_samples_are_ignored_with_a_note(tmp_
     assert not used & bad
 
 
+def test_one_sample_stamped_400_ms_ahead_costs_no_other_sample(tmp_path):
+    """Under the clock-jump limit, but out of line with the samples around it: dropped alone (it must
+    not become the stamp that the 400 real samples after it have to exceed)."""
+    raw = factory.make_raw_log(tmp_path)
+    path = raw / "kin" / "ECM_measured_cp.bin"
+    original = _rewrite_stamps(path, lambda stamps: stamps.__setitem__(400, stamps[400] + 400_000_000))
+    result, _ = _run(raw, tmp_path)
+    assert errors(validate_clip(result.clip_dir)) == []
+    assert "ECM/measured_cp" not in result.report["frames_without_stream"], result.report["frames_without_stream"]
+    clip = RawClip(result.clip_dir)
+    used = {clip.time_syn(i)["kinematics"]["ECM"]["measured_cp"] for i in clip.indices}
+    assert int(original.stamps_ns[400]) + 400_000_000 not in used
+
+
 def test_a_log_mostly_out_of_order_is_refused(tmp_path):
     raw = factory.make_raw_log(tmp_path)
     path = raw / "kin" / "ECM_measured_cp.bin"

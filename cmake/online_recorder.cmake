@@ -53,6 +53,8 @@ if(CATKIN_ENABLE_TESTING)
   add_rostest(test/rostest/online_stop_under_load.test)
   # Live packets on ~synced equal the clip's frames; a slow subscriber costs the clip nothing.
   add_rostest(test/rostest/synced_publish.test)
+  # latency_probe.py's file applied by both recorders: true error <= 1 ms mean (simulator truth).
+  add_rostest(test/rostest/latency_record.test)
   # Bad parameters: needs a master only to hold them.
   add_rostest(test/rostest/online_bad_config.test)
 endif()

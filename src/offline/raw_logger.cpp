@@ -256,6 +256,8 @@ bool RawLogger::start() {
   last_status_wall_ns_ = wallNowNs();
   ROS_INFO("raw logger: recording %zu streams into %s (codec %s)", streams_.size(), raw_dir_.c_str(),
            options_.encoder.codec.c_str());
+  const std::string uncalibrated = recorder::uncalibratedWarning(config_.camera_latency);
+  if (!uncalibrated.empty()) ROS_WARN("raw logger: %s", uncalibrated.c_str());
   return true;
 }
 
@@ -346,6 +348,12 @@ void RawLogger::writeStartFiles() {
       entry["timetable"] = "meta/" + stem + "_timetable.json";
       entry["codec"] = options_.encoder.codec;
       entry["image_transport"] = recorder::imageTransportName(spec.image_transport);
+      // Raw stamps are kept; detached_match.py removes this latency (docs/raw_log_format.md).
+      const auto latency = config_.camera_latency.find(spec.id);
+      if (latency != config_.camera_latency.end()) {
+        entry["latency_ms"] = latency->second.latency_ms;
+        entry["latency_source"] = latency->second.source;
+      }
       entry["info_topic"] = spec.info_topic;
     } else {
       entry["file"] = kinFileOf(spec);
@@ -469,6 +477,7 @@ nlohmann::json RawLogger::buildReport(const std::string& reason) const {
   return {{"raw_dir", raw_dir_},
           {"stop_reason", reason},
           {"codec", options_.encoder.codec},
+          {"camera_latency_ms", recorder::cameraLatencyJson(config_.camera_latency)},
           {"wall_time_s", wall_s},
           {"cpu_time_s", cpuSeconds()},
           {"cpu_cores_used", wall_s > 0 ? cpuSeconds() / wall_s : 0.0},

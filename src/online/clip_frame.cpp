@@ -108,13 +108,20 @@ json timeSynJson(const std::vector<StreamSpec>& streams, const Packet& packet) {
   json kinematics = json::object();
   json contact_stamps = json::object();
   json receive_ns = json::object();
+  json header_stamps = json::object();
+  json latency_ms = json::object();
   for (const StreamSpec& spec : streams) {
     const auto& sample = packet.samples.at(spec.index);
     if (!sample) continue;
     const int64_t stamp_ns = recorder::stampOf(*sample);
     receive_ns[spec.id] = recorder::receiveTimeOf(*sample);
     if (spec.camera_row) {
+      // Image stamps are capture times (header - latency); the header stamps stay beside them.
       out[spec.camera_row->stamp_key] = stampJson(stamp_ns);
+      if (const auto* image = std::get_if<recorder::ImageFrame>(&*sample)) {
+        header_stamps[spec.id] = stampJson(stamp_ns + image->latency_ns);
+        latency_ms[spec.id] = recorder::nsToMs(image->latency_ns);
+      }
     } else if (spec.arm_row) {
       kinematics[spec.arm][recorder::armBlockName(spec.arm_row->block)][spec.arm_row->stamp_key] =
           stampJson(stamp_ns);
@@ -125,6 +132,8 @@ json timeSynJson(const std::vector<StreamSpec>& streams, const Packet& packet) {
   out["Kinematics_set_1"] = kinematics;
   out["contact_stamps"] = contact_stamps;
   out["receive_ns"] = receive_ns;
+  out["image_header_stamps"] = header_stamps;
+  out["camera_latency_ms"] = latency_ms;
   return out;
 }
 

@@ -135,6 +135,9 @@ bool OnlineRecorder::start() {
     onSample(s, recorder::Sample(std::move(k)));
   };
   callbacks.on_image = [this](const StreamSpec& s, recorder::ImageFrame&& f) {
+    // Matched on the capture time: header stamp - the camera's latency (camera_latency.h).
+    f.latency_ns = config_.common.latencyNsOf(s.id);
+    f.stamp_ns -= f.latency_ns;
     {
       std::lock_guard<std::mutex> lock(calibration_mutex_);
       image_size_.emplace(s.index, f.size());  // compressed: from the JPEG header
@@ -160,6 +163,8 @@ bool OnlineRecorder::start() {
   sync_thread_ = std::thread(&OnlineRecorder::syncLoop, this);
   subscribers_->start(config_.common.no_data_warning_s);
   last_status_ = started_wall_;
+  const std::string uncalibrated = recorder::uncalibratedWarning(config_.common.camera_latency);
+  if (!uncalibrated.empty()) ROS_WARN("online_recorder: %s", uncalibrated.c_str());
   ROS_INFO("online_recorder: recording into %s", clip_->clipDir().c_str());
   return true;
 }
@@ -650,6 +655,7 @@ nlohmann::json OnlineRecorder::buildReport(const std::string& stop_reason, bool 
       {"frames", frames.size()},
       {"bytes_written", bytes_written_},
       {"disk_mb_per_s", wall_s > 0 ? static_cast<double>(bytes_written_) / 1e6 / wall_s : 0.0},
+      {"camera_latency_ms", recorder::cameraLatencyJson(c.common.camera_latency)},
       {"png", png},
       {"synced", synced_ ? synced_->report() : json(nullptr)},
       {"non_finite_values_written_as_0", non_finite_values_},

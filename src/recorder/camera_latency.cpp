@@ -68,5 +68,25 @@ int64_t latencyNs(const CameraLatency& latency) {
   return static_cast<int64_t>(std::llround(latency.latency_ms * 1e6));
 }
 
+nlohmann::json cameraLatencyJson(const std::map<std::string, CameraLatency>& latencies) {
+  nlohmann::json out = nlohmann::json::object();
+  for (const auto& [camera, latency] : latencies) {
+    out[camera] = {{"latency_ms", latency.latency_ms}, {"source", latency.source}};
+  }
+  return out;
+}
+
+std::string uncalibratedWarning(const std::map<std::string, CameraLatency>& latencies) {
+  std::string cameras;
+  for (const auto& [camera, latency] : latencies) {
+    if (latency.source == kLatencyUncalibrated) cameras += (cameras.empty() ? "" : ", ") + camera;
+  }
+  if (cameras.empty()) return "";
+  return "camera latency UNCALIBRATED for " + cameras +
+         ": images are matched at their header stamps (arrival), so the true synchronization error "
+         "includes each camera's capture latency; measure it with `rosrun surgsync latency_probe.py` "
+         "and pass ~latency_file (or ~<camera>_latency_ms)";
+}
+
 }  // namespace recorder
 }  // namespace surgsync

@@ -241,6 +241,16 @@ bool readRecorderConfig(const ros::NodeHandle& nh, RecorderConfig* config, std::
   c.hand_eye_dir = expandHome(c.hand_eye_dir);
   nh.param<double>("duration", c.duration_s, c.duration_s);
   nh.param<double>("no_data_warning", c.no_data_warning_s, c.no_data_warning_s);
+  nh.param<std::string>("latency_file", c.latency_file, c.latency_file);
+  c.latency_file = expandHome(c.latency_file);
+  std::map<std::string, double> latency_params;
+  for (const StreamSpec& spec : buildStreams(c.streams)) {
+    if (!spec.camera_row) continue;
+    double latency_ms = 0.0;
+    nh.param<double>(spec.id + "_latency_ms", latency_ms, latency_ms);
+    latency_params[spec.id] = latency_ms;
+  }
+  if (!resolveCameraLatencies(latency_params, c.latency_file, &c.camera_latency, error)) return false;
   *error = validateRecorderConfig(c);
   if (!error->empty()) return false;
   *config = c;

@@ -10,6 +10,8 @@
 #include <map>
 #include <string>
 
+#include <nlohmann/json.hpp>
+
 namespace surgsync {
 namespace recorder {
 
@@ -33,6 +35,12 @@ bool resolveCameraLatencies(const std::map<std::string, double>& parameter_ms,
 
 // ms -> the integer ns subtracted from header stamps.
 int64_t latencyNs(const CameraLatency& latency);
+
+// {camera: {"latency_ms", "source"}} for the recording reports.
+nlohmann::json cameraLatencyJson(const std::map<std::string, CameraLatency>& latencies);
+
+// "" when every camera is calibrated, else the warning both recorders log at start.
+std::string uncalibratedWarning(const std::map<std::string, CameraLatency>& latencies);
 
 }  // namespace recorder
 }  // namespace surgsync

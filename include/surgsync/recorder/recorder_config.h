@@ -10,6 +10,7 @@
 
 #include <ros/node_handle.h>
 
+#include "surgsync/recorder/camera_latency.h"
 #include "surgsync/recorder/stream_table.h"
 
 namespace surgsync {
@@ -33,6 +34,14 @@ struct RecorderConfig {
   std::string hand_eye_dir;     // every *.json copied into hand_eye_calibration/; empty: none
   double duration_s = 0.0;      // stop after this long; 0: until stopped
   double no_data_warning_s = 3.0;  // warn about a topic silent for this long after start
+  std::string latency_file;        // latency_probe.py's file ("" = none)
+  // Capture latency of each recorded camera ("left", "right", "side"): camera_latency.h.
+  std::map<std::string, CameraLatency> camera_latency;
+  // The latency to subtract from a camera's header stamps (0 for a camera not recorded).
+  int64_t latencyNsOf(const std::string& camera) const {
+    const auto found = camera_latency.find(camera);
+    return found == camera_latency.end() ? 0 : latencyNs(found->second);
+  }
 };
 
 // Checks a configuration; returns an empty string when it is valid, else a one-line reason that

@@ -57,6 +57,7 @@ struct ImageFrame {
   size_t jpeg_size = 0;
   int width = 0;
   int height = 0;
+  int64_t latency_ns = 0;  // the camera latency already subtracted: header stamp = stamp + latency
   std::shared_ptr<const void> owner;
 
   bool isCompressed() const { return jpeg_data != nullptr; }

@@ -15,6 +15,10 @@
   <arg name="data_root" default="" doc="clips go to DATA_ROOT/online/N/ (default ~/surgsync_data)"/>
   <arg name="hdf5" default="" doc="true: also write CLIP/clip.h5 with the same content"/>
   <arg name="duration" default="" doc="s; stop after this long (0: until q, Ctrl-C or ~stop)"/>
+  <arg name="latency_file" default="" doc="camera latencies measured by latency_probe.py (JSON); empty: the *_latency_ms args"/>
+  <arg name="left_latency_ms" default="" doc="left camera capture latency (header stamp - capture time), ms"/>
+  <arg name="right_latency_ms" default="" doc="right camera capture latency, ms"/>
+  <arg name="side_latency_ms" default="" doc="side camera capture latency, ms"/>
   <arg name="user_id" default=""/>
   <arg name="skill_level" default="" doc="Expert | Intermediate | Novice | Others"/>
   <arg name="case_type" default="" doc="Clinical | Ex-vivo | Table-Top Phantom | Digital Simulation | Physical Simulation | Others"/>
@@ -60,6 +64,10 @@
     <param if="$(eval data_root != '')" name="data_root" type="str" value="$(arg data_root)"/>
     <param if="$(eval hdf5 != '')" name="hdf5" type="bool" value="$(arg hdf5)"/>
     <param if="$(eval duration != '')" name="duration" type="double" value="$(arg duration)"/>
+    <param if="$(eval latency_file != '')" name="latency_file" type="str" value="$(arg latency_file)"/>
+    <param if="$(eval left_latency_ms != '')" name="left_latency_ms" type="double" value="$(arg left_latency_ms)"/>
+    <param if="$(eval right_latency_ms != '')" name="right_latency_ms" type="double" value="$(arg right_latency_ms)"/>
+    <param if="$(eval side_latency_ms != '')" name="side_latency_ms" type="double" value="$(arg side_latency_ms)"/>
     <param if="$(eval user_id != '')" name="user_id" type="str" value="$(arg user_id)"/>
     <param if="$(eval skill_level != '')" name="skill_level" type="str" value="$(arg skill_level)"/>
     <param if="$(eval case_type != '')" name="case_type" type="str" value="$(arg case_type)"/>

@@ -23,7 +23,7 @@
   <arg name="sim" default="false" doc="true: also start the simulated dVRK, cameras and contact bridge"/>
   <arg name="sim_config" default="$(find surgsync)/config/sim.yaml" doc="parameter file of the simulator (sim:=true)"/>
   <arg name="output" default="screen"/>
-  <arg name="nodelet" default="false" doc="true: the recorder runs as a nodelet in a manager (with sim:=true camera_sim too): images pass as shared pointers, no copy"/>
+  <arg name="nodelet" default="true" doc="true (default): the recorder runs as a nodelet in a manager (with sim:=true camera_sim too; on a rig gscam's nodelet, start_manager:=false): images pass as shared pointers, no copy; false: a node of its own (images over TCP)"/>
   <arg name="manager" default="surgsync_manager" doc="nodelet manager (nodelet:=true)"/>
   <arg name="start_manager" default="true" doc="false: load into a manager started elsewhere (e.g. beside gscam's nodelet)"/>
 

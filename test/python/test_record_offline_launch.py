@@ -55,9 +55,15 @@ def test_image_transport_reaches_the_logger_and_the_simulator():
     assert params["/camera_sim/compressed_replay_frames"] == 60  # config/sim.yaml
 
 
+def test_nodelets_are_the_default_and_nodelet_false_gives_a_node():
+    assert sorted(_roslaunch("--nodes").split()) == ["/raw_logger", "/surgsync_manager"]
+    assert _roslaunch("--args", "/raw_logger").split()[1:4] == ["load", "surgsync/RawLoggerNodelet", "surgsync_manager"]
+    assert _roslaunch("--nodes", "nodelet:=false").split() == ["/raw_logger"]
+
+
 def test_sim_adds_the_simulator_and_contact_bridge():
-    assert _roslaunch("--nodes").split() == ["/raw_logger"]
-    assert sorted(_roslaunch("--nodes", "sim:=true").split()) == ["/camera_sim", "/contact_bridge", "/dvrk_sim",
+    assert _roslaunch("--nodes", "nodelet:=false").split() == ["/raw_logger"]
+    assert sorted(_roslaunch("--nodes", "sim:=true", "nodelet:=false").split()) == ["/camera_sim", "/contact_bridge", "/dvrk_sim",
                                                                    "/raw_logger"]
 
 

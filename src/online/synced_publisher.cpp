@@ -20,6 +20,11 @@ SyncedPublisher::~SyncedPublisher() { stop(); }
 
 void SyncedPublisher::offer(const Packet& packet, int64_t decided_after_ns) {
   ++offered_;
+  if (publisher_.getNumSubscribers() == 0) {  // nobody listens: not even queued
+    std::lock_guard<std::mutex> lock(mutex_);
+    ++without_subscriber_;
+    return;
+  }
   queue_.push(Item{packet, decided_after_ns});  // a copy shares the image buffers
 }
 

@@ -23,6 +23,7 @@ import numpy as np
 
 from .clip import RawClip, schema
 from .clip.errors import ClipError
+from .sim.publish_log import PublishLogError
 from .clip.io import atomic_write_bytes, read_json
 from .clip.order import index_gap_problem, stamp_order_problem
 
@@ -99,13 +100,44 @@ def _true_capture_ns(decode, clip: RawClip, stream: str, index: int) -> Optional
     return None if value is None else int(value)
 
 
-def read_clip_stamps(path, ground_truth: bool = True) -> ClipStamps:
+def _publish_log_truth(camera_log, clip: RawClip) -> Callable[[str, int, Mapping[str, Any]], Optional[int]]:
+    """(camera, frame index, time_syn) -> the frame's true capture time from camera_sim's publish
+    log, looked up by the frame's header stamp: the ground truth of replayed (compressed) frames,
+    whose time code is the loop frame's, not the capture time."""
+    from .sim.publish_log import FrameTruthError, read_publish_log
+
+    log = read_publish_log(camera_log)
+
+    def topic_of(camera: str) -> Optional[str]:
+        marker = "/side" if camera == "side" else f"/{camera}/"
+        return next((t for t in log.topics if (t.startswith(marker) if camera == "side" else marker in t)
+                     and "camera_info" not in t), None)
+
+    def truth(camera: str, index: int, parsed: Mapping[str, Any]) -> Optional[int]:
+        header = ((parsed.get("raw") or {}).get("image_header_stamps") or {}).get(camera)
+        stamp_ns = schema.stamp_from_dict(header) if isinstance(header, dict) else parsed["images"][camera]
+        topic = topic_of(camera)
+        if topic is None:
+            return None
+        try:
+            return log.true_capture_ns(topic, stamp_ns)
+        except FrameTruthError:
+            return None
+    return truth
+
+
+def read_clip_stamps(path, ground_truth: bool = True, camera_log=None) -> ClipStamps:
+    """camera_log: camera_sim's publish log; when given, images' true capture times come from it
+    instead of the time code in their pixels (needed for replayed compressed frames)."""
     clip = RawClip(path)
     if not clip.indices:
         raise ClipError(f"{clip.path} has no frames (time_syn/ is empty)")
     decode = _decoder() if ground_truth else None
     if decode is not None and _true_capture_ns(decode, clip, "left", clip.indices[0]) is None:
         decode = None  # not a simulator clip: its images carry no time code
+    if ground_truth and camera_log is not None:
+        from_log = _publish_log_truth(camera_log, clip)
+        decode = None
     left, offsets, truth, latency_ms = [], {}, {}, {}
     for position, index in enumerate(clip.indices):
         parsed = clip.time_syn(index)
@@ -114,15 +146,22 @@ def read_clip_stamps(path, ground_truth: bool = True) -> ClipStamps:
             latency_ms = {str(k): float(v) for k, v in applied.items() if isinstance(v, (int, float)) and v}
         left_ns = parsed["images"]["left"]
         left.append(left_ns)
-        true_left_ns = _true_capture_ns(decode, clip, "left", index) if decode else None
+        if ground_truth and camera_log is not None:
+            def image_truth(camera, index=index, parsed=parsed):
+                return from_log(camera, index, parsed)
+        elif decode:
+            def image_truth(camera, index=index):
+                return _true_capture_ns(decode, clip, camera, index)
+        else:
+            image_truth = None
+        true_left_ns = image_truth("left") if image_truth else None
         for topic, stamp_ns in topic_names(parsed):
             offsets.setdefault(topic, []).append((position, stamp_ns - left_ns))
             if true_left_ns is None:
                 continue
             # Images: their own true capture time; kinematics: the simulator stamps a sample with
             # the time it describes, so the stamp is the truth.
-            true_ns = (_true_capture_ns(decode, clip, topic[len("image_"):], index)
-                       if topic.startswith("image_") else stamp_ns)
+            true_ns = image_truth(topic[len("image_"):]) if topic.startswith("image_") else stamp_ns
             if true_ns is not None:
                 truth.setdefault(topic, []).append((position, true_ns - true_left_ns))
     report = None
@@ -314,8 +353,8 @@ def latency_applied_line(per_clip: Sequence[Mapping[str, float]]) -> str:
     return "camera latency removed from the image stamps: " + ", ".join(applied)
 
 
-def build_report(target, out_dir=None, plots: bool = True,
-                 ground_truth: bool = True) -> Tuple[Dict[str, Any], str, pathlib.Path]:
+def build_report(target, out_dir=None, plots: bool = True, ground_truth: bool = True,
+                 camera_log=None) -> Tuple[Dict[str, Any], str, pathlib.Path]:
     """Read, summarize and write the report of a clip or a data root; returns (report, text, out_dir)."""
     target = pathlib.Path(target)
     if not target.is_dir():
@@ -328,7 +367,7 @@ def build_report(target, out_dir=None, plots: bool = True,
         if (path / schema.IN_PROGRESS_MARKER).exists():
             print(f"sync_report: {path} is still being recorded, left out", file=sys.stderr)
             continue
-        stamps = read_clip_stamps(path, ground_truth=ground_truth)
+        stamps = read_clip_stamps(path, ground_truth=ground_truth, camera_log=camera_log)
         for problem in stamps.order_problems:
             print(f"sync_report: warning: {path}: {problem} (the validator rejects it; its latencies "
                   "are reported as they are)", file=sys.stderr)
@@ -367,10 +406,16 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     parser.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     parser.add_argument("--no-ground-truth", action="store_true",
                         help="do not decode the simulator's time code from the images (faster)")
+    parser.add_argument("--camera-publish-log", default=None, metavar="FILE",
+                        help="camera_sim's publish log: the images' true capture times from it (by header "
+                             "stamp) instead of their time code; needed for replayed compressed frames")
     args = parser.parse_args(argv)
     try:
         _, text, out_dir = build_report(args.target, args.out, plots=not args.no_plots,
-                                        ground_truth=not args.no_ground_truth)
+                                        ground_truth=not args.no_ground_truth, camera_log=args.camera_publish_log)
+    except PublishLogError as err:
+        print(f"sync_report: error: {err}", file=sys.stderr)
+        return 1
     except ClipError as err:
         print(f"sync_report: error: {err}", file=sys.stderr)
         return 1

@@ -14,6 +14,7 @@ adaptive_png_effort: true # fast encoder: while the writer queue is over half fu
 png_compression: 1        # libdeflate / opencv only: zlib level 0 (stored) .. 9 (smallest, slowest)
 dataset: online           # clips go to <data_root>/<dataset>/<n>/; must start with "online"
 hdf5: false               # also write <clip>/clip.h5 with the same content (after the clip is finished)
+write: true               # false: match and publish on ~synced only (live use, e.g. inference): no clip is written
 publish_synced: true      # publish every admitted packet live on ~synced (surgsync/SyncedFrame; converted only while somebody subscribes)
 synced_queue_size: 4      # packets waiting for the ~synced publisher; full: the oldest is dropped (counted), matching and writing never wait
 status_period: 1.0        # s between live status lines

@@ -14,6 +14,8 @@
   <arg name="png_compression" default="" doc="0..9 (default 1)"/>
   <arg name="data_root" default="" doc="clips go to DATA_ROOT/online/N/ (default ~/surgsync_data)"/>
   <arg name="hdf5" default="" doc="true: also write CLIP/clip.h5 with the same content"/>
+  <arg name="write" default="" doc="false: match and publish on ~synced only, no clip (live use)"/>
+  <arg name="publish_synced" default="" doc="publish every packet on ~synced (default true)"/>
   <arg name="duration" default="" doc="s; stop after this long (0: until q, Ctrl-C or ~stop)"/>
   <arg name="latency_file" default="" doc="camera latencies measured by latency_probe.py (JSON); empty: the *_latency_ms args"/>
   <arg name="left_latency_ms" default="" doc="left camera capture latency (header stamp - capture time), ms"/>
@@ -63,6 +65,8 @@
     <param if="$(eval png_compression != '')" name="png_compression" type="int" value="$(arg png_compression)"/>
     <param if="$(eval data_root != '')" name="data_root" type="str" value="$(arg data_root)"/>
     <param if="$(eval hdf5 != '')" name="hdf5" type="bool" value="$(arg hdf5)"/>
+    <param if="$(eval write != '')" name="write" type="bool" value="$(arg write)"/>
+    <param if="$(eval publish_synced != '')" name="publish_synced" type="bool" value="$(arg publish_synced)"/>
     <param if="$(eval duration != '')" name="duration" type="double" value="$(arg duration)"/>
     <param if="$(eval latency_file != '')" name="latency_file" type="str" value="$(arg latency_file)"/>
     <param if="$(eval left_latency_ms != '')" name="left_latency_ms" type="double" value="$(arg left_latency_ms)"/>

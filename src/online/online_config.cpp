@@ -39,6 +39,9 @@ std::string validateOnlineConfig(const OnlineRecorderConfig& c) {
   }
   if (c.queue_size < 1) return "~queue_size must be >= 1";
   if (c.synced_queue_size < 1) return "~synced_queue_size must be >= 1";
+  if (!c.write && !c.publish_synced) {
+    return "~write false needs ~publish_synced true (nothing would be written or published)";
+  }
   if (c.writer_threads < 1 || c.writer_threads > 64) return "~writer_threads must be in 1..64";
   if (c.png_compression < 0 || c.png_compression > 9) {
     return "~png_compression must be in 0..9 (0: stored, fastest; 1: default)";
@@ -75,6 +78,7 @@ bool readOnlineConfig(const ros::NodeHandle& nh, OnlineRecorderConfig* config,
   nh.param<bool>("adaptive_png_effort", c.adaptive_png_effort, c.adaptive_png_effort);
   nh.param<std::string>("dataset", c.dataset, c.dataset);
   nh.param<bool>("hdf5", c.hdf5, c.hdf5);
+  nh.param<bool>("write", c.write, c.write);
   nh.param<bool>("publish_synced", c.publish_synced, c.publish_synced);
   nh.param<int>("synced_queue_size", c.synced_queue_size, c.synced_queue_size);
   nh.param<double>("status_period", c.status_period_s, c.status_period_s);

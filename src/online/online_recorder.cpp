@@ -102,31 +102,37 @@ bool OnlineRecorder::configure() {
   return true;
 }
 
-bool OnlineRecorder::start() {
-  std::string error;
+// The clip folder with what is known at start (meta data, hand-eye files).
+bool OnlineRecorder::createClip(std::string* error) {
   clip_ = std::make_unique<ClipWriter>(streams_);
-  if (!clip_->open(config_.common.data_root, config_.dataset, &error)) {
-    ROS_FATAL("online_recorder: %s", error.c_str());
+  if (!clip_->open(config_.common.data_root, config_.dataset, error)) {
     return false;
   }
   if (!clip_->writeJson("meta_data.json", recorder::metaDataJson(config_.common.meta, recorderVersion()),
-                        &error)) {
-    ROS_FATAL("online_recorder: %s", error.c_str());
+                        error)) {
     return false;
   }
   if (!config_.common.hand_eye_dir.empty()) {
     const int copied = recorder::copyFilesWithSuffix(
         config_.common.hand_eye_dir, (fs::path(clip_->clipDir()) / "hand_eye_calibration").string(),
-        ".json", &error);
+        ".json", error);
     if (copied < 0) {
-      ROS_FATAL("online_recorder: %s", error.c_str());
       return false;
     }
     ROS_INFO("online_recorder: copied %d hand-eye file(s) from %s", copied,
              config_.common.hand_eye_dir.c_str());
   }
+  return true;
+}
+
+bool OnlineRecorder::start() {
+  std::string error;
+  if (config_.write && !createClip(&error)) {
+    ROS_FATAL("online_recorder: %s", error.c_str());
+    return false;
+  }
   // Configured calibration files win over camera_info (validated to have left.yaml/right.yaml).
-  if (!config_.common.calibration_dir.empty() && !copyConfiguredCalibration(&error)) {
+  if (clip_ && !config_.common.calibration_dir.empty() && !copyConfiguredCalibration(&error)) {
     ROS_FATAL("online_recorder: %s", error.c_str());
     return false;
   }
@@ -153,7 +159,9 @@ bool OnlineRecorder::start() {
   subscribers_ = std::make_unique<recorder::SubscriberSet>(nh_, streams_, callbacks);
   started_ns_ = nowNs();
   started_wall_ = std::chrono::steady_clock::now();
-  for (int i = 0; i < config_.writer_threads; ++i) writers_.emplace_back(&OnlineRecorder::writerLoop, this);
+  if (clip_) {
+    for (int i = 0; i < config_.writer_threads; ++i) writers_.emplace_back(&OnlineRecorder::writerLoop, this);
+  }
   if (config_.publish_synced) {
     synced_ = std::make_unique<SyncedPublisher>(private_nh_, streams_, config_.common.streams.arms,
                                                 static_cast<size_t>(config_.synced_queue_size));
@@ -165,7 +173,11 @@ bool OnlineRecorder::start() {
   last_status_ = started_wall_;
   const std::string uncalibrated = recorder::uncalibratedWarning(config_.common.camera_latency);
   if (!uncalibrated.empty()) ROS_WARN("online_recorder: %s", uncalibrated.c_str());
-  ROS_INFO("online_recorder: recording into %s", clip_->clipDir().c_str());
+  if (clip_) {
+    ROS_INFO("online_recorder: recording into %s", clip_->clipDir().c_str());
+  } else {
+    ROS_INFO("online_recorder: write false: matching and publishing only, no clip is written");
+  }
   return true;
 }
 
@@ -219,7 +231,7 @@ void OnlineRecorder::onCameraInfo(const StreamSpec& spec, const recorder::Camera
   // Written as soon as it is known (and when it changes), not only at finalize: a clip cut short
   // by a crash keeps its calibration.
   std::string error;
-  if (config_.common.calibration_dir.empty() && !writeCalibrationFromCameraInfo(false, &error)) {
+  if (clip_ && config_.common.calibration_dir.empty() && !writeCalibrationFromCameraInfo(false, &error)) {
     ROS_ERROR_THROTTLE(5.0, "online_recorder: %s", error.c_str());
   }
 }
@@ -293,6 +305,7 @@ void OnlineRecorder::emit(std::vector<Policy::Match>&& matches, int64_t decided_
       }
     }
     if (synced_) synced_->offer(packet, decided_after_ns);
+    if (!clip_) continue;  // write false: published only
     std::optional<Packet> dropped = queue_->push(std::move(packet));
     if (dropped) {
       ROS_WARN_THROTTLE(2.0, "online_recorder: writer queue full (%zu packets): dropped the oldest "
@@ -432,6 +445,7 @@ bool OnlineRecorder::finish(const std::string& reason) {
   queue_->close();
   for (std::thread& writer : writers_) writer.join();
   writers_.clear();
+  if (!clip_) return finishWithoutClip(reason, cutoff_ns);
   // 4. Finalize: drop incomplete frames, renumber, calibration, report, marker.
   std::vector<uint64_t> complete;
   std::vector<FrameStamps> frames;
@@ -483,6 +497,16 @@ bool OnlineRecorder::finish(const std::string& reason) {
            all["mean"].get<double>(), all["std"].get<double>(), all["median"].get<double>(),
            all["p99"].get<double>(), all["max"].get<double>(), clip_->clipDir().c_str(), kReportFile);
   return ok && !cut_short;
+}
+
+// write false: nothing on disk; the report is logged (its live-packet part on one line).
+bool OnlineRecorder::finishWithoutClip(const std::string& reason, int64_t cutoff_ns) {
+  const nlohmann::json report = buildReport(reason, false, cutoff_ns, {});
+  const nlohmann::json& synced = report["synced"];
+  ROS_INFO("online_recorder: stopped (%s): %llu references, %llu packets admitted and offered on "
+           "~synced: %s", reason.c_str(), static_cast<unsigned long long>(report["references_received"].get<uint64_t>()),
+           static_cast<unsigned long long>(report["packets_admitted"].get<uint64_t>()), synced.dump().c_str());
+  return true;
 }
 
 bool OnlineRecorder::copyConfiguredCalibration(std::string* error) {
@@ -576,6 +600,7 @@ nlohmann::json OnlineRecorder::buildReport(const std::string& stop_reason, bool 
       {"adaptive_png_effort", c.adaptive_png_effort},
       {"png_compression", c.png_compression},
       {"hdf5", c.hdf5},
+      {"write", c.write},
       {"publish_synced", c.publish_synced},
       {"synced_queue_size", c.synced_queue_size},
   };
@@ -640,7 +665,7 @@ nlohmann::json OnlineRecorder::buildReport(const std::string& stop_reason, bool 
       {"recorder", recorderVersion()},
       {"versions", versions},
       {"settings", settings},
-      {"clip", clip_->clipDir()},
+      {"clip", clip_ ? json(clip_->clipDir()) : json(nullptr)},
       {"started_ns", started_ns_},
       {"cutoff_ns", cutoff_ns},
       {"wall_time_s", wall_s},

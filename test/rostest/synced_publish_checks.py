@@ -90,6 +90,17 @@ class Recording:
         cls.clip = RawClip(clips[-1])
         cls.report = json.loads((clips[-1] / "recording_report.json").read_text())
         wait_until(lambda: len(cls.kept) >= cls.report["synced"]["published"], 10, "the last packets")
+        # write false: the same matching, published only, nothing on disk.
+        cls.live_root = cls.root.parent / f"{cls.root.name}_live"
+        shutil.rmtree(cls.live_root, ignore_errors=True)
+        kept_before = len(cls.kept)
+        cls.recorded = list(cls.kept)  # the packets of the recording with a clip
+        live = subprocess.run(
+            [executable("online_recorder"), "__name:=online_recorder", f"_data_root:={cls.live_root}",
+             "_side_camera:=true", "_duration:=3", "_write:=false", "_arrival_wait_ms:=1500", "_buffer_span:=3.0"],
+            capture_output=True, text=True, timeout=60)
+        cls.live_rc, cls.live_output = live.returncode, live.stdout + live.stderr
+        cls.live_received = len(cls.kept) - kept_before
 
 
 def stamp_ns(stamp):
@@ -114,13 +125,13 @@ class SyncedPublishChecks(unittest.TestCase):
         synced = self.r.report["synced"]
         self.assertEqual(synced["dropped_queue_full"], 0, synced)
         self.assertEqual(synced["published"], self.r.report["packets_admitted"], synced)
-        kept_left = {stamp_ns(f.header.stamp) for f in self.r.kept}
+        kept_left = {stamp_ns(f.header.stamp) for f in self.r.recorded}
         self.assertEqual(set(self.by_left) - kept_left, set(), "clip frames never received live")
         self.assertGreater(synced["latency_ms"]["count"], 0)
 
     def test_each_packet_equals_its_clip_frame(self):
         checked = 0
-        for frame in self.r.kept:
+        for frame in self.r.recorded:
             left_ns = stamp_ns(frame.header.stamp)
             index = self.by_left.get(left_ns)
             self.assertIsNotNone(index, f"published packet {frame.frame_index} is not in the clip")
@@ -143,6 +154,12 @@ class SyncedPublishChecks(unittest.TestCase):
             np.testing.assert_array_equal(pixels, self.r.clip.read_image("left", index))
             checked += 1
         self.assertGreater(checked, 60)
+
+    def test_write_false_publishes_and_leaves_no_clip(self):
+        self.assertEqual(self.r.live_rc, 0, self.r.live_output[-2000:])
+        self.assertFalse((self.r.live_root / "online").exists(), "write:=false left a clip folder")
+        self.assertGreater(self.r.live_received, 40)
+        self.assertIn("matching and publishing only", self.r.live_output)
 
     def test_a_slow_subscriber_costs_the_clip_nothing(self):
         self.assertLess(len(self.r.slow), RECORD_S + 3)  # it really was slow

@@ -66,6 +66,8 @@ class OnlineRecorder : public recorder::Recording {
   void emit(std::vector<Policy::Match>&& matches, int64_t decided_after_ns);
   void writerLoop();
   void printStatus(double elapsed_s);
+  bool createClip(std::string* error);
+  bool finishWithoutClip(const std::string& reason, int64_t cutoff_ns);
   bool copyConfiguredCalibration(std::string* error);
   // camera_calibration/ from the latest camera_info: each file rewritten only when its content
   // changed. Not `final`: nothing is written until both stereo camera_info have arrived (so a

@@ -26,5 +26,17 @@ if [ ! -f "${SURGSYNC_WS}/src/CMakeLists.txt" ]; then
 fi
 cd "${SURGSYNC_WS}"
 jobs="${SURGSYNC_JOBS:-$(nproc)}"
-catkin_make -DCMAKE_BUILD_TYPE=Release -DPYTHON_EXECUTABLE=/usr/bin/python3 \
-  -DCATKIN_ENABLE_TESTING=ON -j"${jobs}" "$@"
+# Quiet: catkin_make's output goes to the log; one line per stage, progress every 10 %, and the
+# end of the log when it fails.
+log="${SURGSYNC_WS}/log/build.log"
+start_s=${SECONDS}
+echo "build: configuring ${SURGSYNC_WS} (${jobs} jobs; log: ${log})"
+status=0
+surgsync_logged_make build "${log}" catkin_make -DCMAKE_BUILD_TYPE=Release \
+  -DPYTHON_EXECUTABLE=/usr/bin/python3 -DCATKIN_ENABLE_TESTING=ON -j"${jobs}" "$@" || status=$?
+if [ "${status}" -ne 0 ]; then
+  tail -40 "${log}"
+  echo "build: FAILED (catkin_make exit ${status}) after $((SECONDS - start_s)) s; the whole output: ${log}"
+  exit "${status}"
+fi
+echo "build: done in $((SECONDS - start_s)) s"

@@ -21,3 +21,27 @@ surgsync_source_ws() {
   set -u
   mkdir -p "${ROS_LOG_DIR}"
 }
+
+# Run a catkin_make (or any make) command with all its output in a log file; print
+# "<label>: compiling" when catkin_make starts make, then "<label>: compiling NN%" from make's
+# "[ NN%]" lines, at most one per 10 %. Returns the command's exit status.
+surgsync_logged_make() {
+  local label="$1" log="$2"
+  shift 2
+  mkdir -p "$(dirname "${log}")"
+  "$@" 2>&1 | tee "${log}" | {
+    local next=10 line percent
+    while IFS= read -r line; do
+      if [[ "${line}" == *'Running command: "make'* ]]; then
+        echo "${label}: compiling"
+      elif [[ "${line}" =~ ^\[\ *([0-9]+)%\] ]]; then
+        percent="${BASH_REMATCH[1]}"
+        if (( percent >= next )); then
+          echo "${label}: compiling ${percent}%"
+          next=$(( (percent / 10 + 1) * 10 ))
+        fi
+      fi
+    done
+  }
+  return "${PIPESTATUS[0]}"
+}

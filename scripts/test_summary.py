@@ -17,15 +17,29 @@ def count(path):
     suites = [root] if root.tag == "testsuite" else root.findall("testsuite")
     totals = [0, 0, 0, 0]
     for suite in suites:
+        case_failures = case_errors = 0
         for case in suite.iter("testcase"):
             totals[0] += 1
             if case.find("failure") is not None:
-                totals[1] += 1
+                case_failures += 1
             elif case.find("error") is not None:
-                totals[2] += 1
+                case_errors += 1
             elif case.find("skipped") is not None:
                 totals[3] += 1
+        # Errors with no test case of their own (unittest's setUpClass, a module that does not
+        # import: rosunit writes errors="1" and no <testcase>) count too, one test each.
+        extra = max(0, _int(suite.get("errors")) - case_errors) + max(0, _int(suite.get("failures")) - case_failures)
+        totals[0] += extra
+        totals[1] += case_failures
+        totals[2] += case_errors + extra
     return tuple(totals)
+
+
+def _int(text):
+    try:
+        return int(text or 0)
+    except ValueError:
+        return 0
 
 
 def main(results_dir):

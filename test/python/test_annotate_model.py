@@ -1,4 +1,5 @@
 """The annotation model without Qt: vocabulary, label edits with undo/redo, load/save rules."""
+import hashlib
 import json
 
 import pytest
@@ -18,6 +19,9 @@ from surgsync.params import load_defaults
 
 VOCABULARY = load_vocabulary()
 RELEASED = SHARED_DIR / "data" / "workflow_description.json"
+# The released vocabulary's ids with a hash for each of its descriptions (not its words), shipped so
+# that the check below runs everywhere, ../shared or not.
+RELEASED_IDS = REPO_ROOT / "test" / "data" / "released_workflow_ids.json"
 
 
 def ids_of(doc):
@@ -25,17 +29,32 @@ def ids_of(doc):
             for pid, body in doc["phases"].items()}
 
 
-@pytest.mark.skipif(not RELEASED.exists(), reason="needs ../shared/data/workflow_description.json")
+def word_hash(text):
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()[:16]
+
+
+def ids_without_words(released):
+    """The fixture RELEASED_IDS holds, made from the released file."""
+    return {pid: {"description_sha256": word_hash(body["description"]),
+                  **{key: {item: word_hash(text) for item, text in body[key].items()}
+                     for key in ("step", "gesture") if key in body}}
+            for pid, body in released["phases"].items()}
+
+
 def test_shipped_vocabulary_has_the_released_ids_in_its_own_words():
-    released = json.loads(RELEASED.read_text())
+    fixture = json.loads(RELEASED_IDS.read_text())
+    if RELEASED.exists():  # the fixture is what the released file gives (no skip where it is absent)
+        released = json.loads(RELEASED.read_text())
+        assert fixture["phases"] == ids_without_words(released), f"regenerate {RELEASED_IDS} (ids_without_words)"
+        assert fixture["_task_routing"] == released["_task_routing"]
     shipped = json.loads(DEFAULT_VOCABULARY_PATH.read_text())
-    assert ids_of(shipped) == ids_of(released)
-    assert shipped["_task_routing"] == released["_task_routing"]
-    for pid, body in released["phases"].items():
-        assert shipped["phases"][pid]["description"] != body["description"]
+    assert ids_of(shipped) == ids_of(fixture)
+    assert shipped["_task_routing"] == fixture["_task_routing"]
+    for pid, body in fixture["phases"].items():
+        assert word_hash(shipped["phases"][pid]["description"]) != body["description_sha256"], pid
         for key in ("step", "gesture"):
-            for item, text in body.get(key, {}).items():
-                assert shipped["phases"][pid][key][item] != text, (pid, key, item)
+            for item, digest in body.get(key, {}).items():
+                assert word_hash(shipped["phases"][pid][key][item]) != digest, (pid, key, item)
 
 
 def test_vocabulary_keeps_leading_zeros_and_rejects_bad_shapes(tmp_path):

@@ -1,34 +1,20 @@
 """C++ RawKinematicsWriter -> Python surgsync.rawlog: the gtest writes, this test reads.
 
 Runs the built gtest binary (test_raw_logger_lib) with SURGSYNC_KINLOG_OUT pointing here; the
-binary exists whenever the workspace is built (make test builds it before pytest runs).
+binary exists whenever the workspace is built (make test builds it before pytest runs). Without it
+the test fails (conftest.workspace_binary), unless SURGSYNC_NO_WORKSPACE is set.
 """
 import os
-import pathlib
 import subprocess
 
 import numpy as np
-import pytest
 
+from conftest import workspace_binary
 from surgsync import rawlog
-
-REPO_ROOT = pathlib.Path(__file__).resolve().parents[2]
-
-
-def _gtest_binary():
-    workspaces = [os.environ.get("SURGSYNC_WS", ""), str(REPO_ROOT / ".ws")]
-    workspaces += [str(p) for p in REPO_ROOT.glob(".ws-*")]
-    for workspace in filter(None, workspaces):
-        candidate = pathlib.Path(workspace) / "devel/lib/surgsync/test_raw_logger_lib"
-        if candidate.is_file():
-            return candidate
-    return None
 
 
 def test_python_reads_what_cpp_wrote(tmp_path):
-    binary = _gtest_binary()
-    if binary is None:
-        pytest.skip("test_raw_logger_lib not built: run `make build` (make test builds it first)")
+    binary = workspace_binary("test_raw_logger_lib")
     env = dict(os.environ, SURGSYNC_KINLOG_OUT=str(tmp_path))
     subprocess.run([str(binary), "--gtest_filter=RawKinematicsWriter.WritesFileForPythonReader"],
                    check=True, env=env, capture_output=True, timeout=60)

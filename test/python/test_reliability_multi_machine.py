@@ -6,12 +6,11 @@ online_recorder, with ROS_MASTER_URI pointing at A and ROS_IP set per host. The 
 a veth pair and nothing else (no route anywhere). The recording must give a valid clip whose
 kinematics came over the link; then B's link is taken down for 2 s mid-recording: the recorder
 must survive, count the frames it could not match, and still leave a valid clip with frames
-before and after the outage. Skipped (with the reason) where netns cannot be created or the
-workspace is not built.
+before and after the outage. Skipped (with the reason) where netns cannot be created; fails when
+the workspace is not built (unless SURGSYNC_NO_WORKSPACE is set).
 """
 import json
 import os
-import pathlib
 import shutil
 import signal
 import subprocess
@@ -20,6 +19,7 @@ import time
 import numpy as np
 import pytest
 
+from conftest import workspace_binary
 from surgsync.clip import RawClip, errors, validate_clip
 
 MASTER_PORT = 12031
@@ -30,18 +30,8 @@ TOLERANCE_MS = 10.0
 
 
 def workspace_executable(name):
-    workspace = os.environ.get("SURGSYNC_WS")
-    candidates = [pathlib.Path(workspace) / "devel" / "lib" / "surgsync" / name] if workspace else []
-    try:
-        from catkin.find_in_workspaces import find_in_workspaces
-        candidates += [pathlib.Path(p) for p in find_in_workspaces(project="surgsync", path=name,
-                                                                   search_dirs=["libexec"])]
-    except ImportError:
-        pass
-    for candidate in candidates:
-        if candidate.is_file():
-            return str(candidate)
-    pytest.skip(f"{name} is not built (run make build; make test sets SURGSYNC_WS)")
+    """The node built in the workspace under test; fails when it is not (conftest.workspace_binary)."""
+    return str(workspace_binary(name))
 
 
 def run(*command):

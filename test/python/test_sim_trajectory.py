@@ -1,32 +1,21 @@
 """Ground-truth trajectories: bit-exact against the C++ library, smooth, derivative-consistent."""
-import os
-import pathlib
 import subprocess
 
 import numpy as np
 import pytest
 
+from conftest import workspace_binary
 from surgsync.sim.trajectory import (ARMS, DEFAULT_SEED, TRAJECTORY_PERIOD_NS, UnknownArmError,
                                      arm_state)
 
-REPO_ROOT = pathlib.Path(__file__).resolve().parents[2]
 EPOCH_NS = 1_796_000_000_000_000_000
 MS = 1_000_000
 
 
-def _dump_tool() -> pathlib.Path:
-    """The C++ reference printer of the workspace under test ($SURGSYNC_WS, set by make test),
-    else the newest one built in this checkout."""
-    relative = pathlib.Path("devel") / "lib" / "surgsync" / "sim_trajectory_dump"
-    if "SURGSYNC_WS" in os.environ:
-        tool = pathlib.Path(os.environ["SURGSYNC_WS"]) / relative
-        if not tool.exists():
-            pytest.fail(f"{tool} not built: run `make build`")
-        return tool
-    built = [ws / relative for ws in REPO_ROOT.glob(".ws*") if (ws / relative).exists()]
-    if not built:
-        pytest.fail("sim_trajectory_dump not built: run `make build`")
-    return max(built, key=lambda p: p.stat().st_mtime)
+def _dump_tool():
+    """The C++ reference printer of the workspace under test (conftest.workspace_binary: fails when
+    it is not built)."""
+    return workspace_binary("sim_trajectory_dump")
 
 
 def _flatten(state):

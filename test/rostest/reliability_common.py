@@ -1,7 +1,10 @@
 """Helpers shared by the reliability rostest checks (imported, not a test itself)."""
 import pathlib
 import subprocess
+import sys
 import time
+import unittest
+import xml.etree.ElementTree as ET
 
 from catkin.find_in_workspaces import find_in_workspaces
 
@@ -46,19 +49,33 @@ def frames_so_far(kind, output_dir):
     return table.read_text().count("\n") if table.exists() else 0
 
 
+def wait_until(condition, timeout_s, what, alive=(), poll_s=0.05):
+    """Poll condition() until it returns something truthy (returned) or raise AssertionError saying
+    `what` did not happen within timeout_s. `alive`: child processes (with a log_path, as
+    start_recorder makes them) that must keep running meanwhile: one that exits fails at once, with
+    the end of its log."""
+    deadline = time.monotonic() + timeout_s
+    while True:
+        value = condition()
+        if value:
+            return value
+        for process in alive:
+            if process.poll() is not None:
+                log = pathlib.Path(process.log_path).read_text()[-2000:] if hasattr(process, "log_path") else ""
+                raise AssertionError(f"{process.args[0]} exited ({process.returncode}) before {what}: {log}")
+        if time.monotonic() > deadline:
+            raise AssertionError(f"{what}: not within {timeout_s} s")
+        time.sleep(poll_s)
+
+
 def wait_for_frames(kind, data_root, count, timeout_s=60, process=None, existing=()):
     """The newest output folder, not one of `existing` (those there before the recorder started),
     once it holds `count` frames."""
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
+    def ready():
         dirs = [d for d in output_dirs(kind, data_root) if d not in existing]
-        if dirs and frames_so_far(kind, dirs[-1]) >= count:
-            return dirs[-1]
-        if process is not None and process.poll() is not None:
-            raise AssertionError(f"{kind} recorder exited ({process.returncode}) before {count} frames: "
-                                 f"{process.log_path.read_text()[-2000:]}")
-        time.sleep(0.1)
-    raise AssertionError(f"no {count} {kind} frames under {data_root} within {timeout_s} s")
+        return dirs[-1] if dirs and frames_so_far(kind, dirs[-1]) >= count else None
+    return wait_until(ready, timeout_s, f"{count} {kind} frames under {data_root}",
+                      alive=[process] if process is not None else ())
 
 
 def peak_rss_mb(pid):
@@ -67,3 +84,58 @@ def peak_rss_mb(pid):
         if line.startswith("VmHWM:"):
             return int(line.split()[1]) / 1024.0
     raise AssertionError(f"no VmHWM for pid {pid}")
+
+
+INJECTION_LATE = "injection late"
+
+
+def rosrun_counting_skips(package, test_name, case, argv):
+    """rostest.rosrun, with skips and unexpected successes in the result file.
+
+    rosunit's XML runner writes a skipped case as passed and drops unexpected successes, so an
+    'injection late' skip would go uncounted and a known defect marked expectedFailure would stay
+    silent once fixed. Here every skip becomes <skipped message=reason/> (scripts/test_summary.py
+    counts it) and every unexpected success a <failure> saying to remove the marker."""
+    import rostest
+    import rosunit.xmlrunner as xmlrunner
+
+    outcomes = {}
+
+    def add_skip(result, test, reason):
+        unittest.TestResult.addSkip(result, test, reason)
+        outcomes[test.id()] = ("skipped", reason)
+
+    def add_unexpected_success(result, test):
+        unittest.TestResult.addUnexpectedSuccess(result, test)
+        outcomes[test.id()] = ("failure", "unexpected success: the known defect this expected failure "
+                                          "documents is fixed; remove the expectedFailure marker and "
+                                          "update docs/reliability.md")
+
+    xmlrunner._XMLTestResult.addSkip = add_skip
+    xmlrunner._XMLTestResult.addUnexpectedSuccess = add_unexpected_success
+    result_file = next((arg.split(":", 1)[1] for arg in argv if arg.startswith("--gtest_output=xml:")), None)
+    try:
+        rostest.rosrun(package, test_name, case, argv)
+    finally:
+        for test_id, (kind, message) in outcomes.items():
+            print(f"{test_name}: {test_id.rsplit('.', 1)[-1]}: {kind}: {message}", file=sys.stderr)
+        if result_file and outcomes and pathlib.Path(result_file).is_file():
+            _mark_outcomes(pathlib.Path(result_file), outcomes)
+    if any(kind == "failure" for kind, _ in outcomes.values()):
+        sys.exit(1)
+
+
+def _mark_outcomes(path, outcomes):
+    tree = ET.parse(path)
+    suite = tree.getroot()
+    failures = 0
+    for case in suite.iter("testcase"):
+        outcome = outcomes.get(f"{case.get('classname')}.{case.get('name')}")
+        if outcome is None:
+            continue
+        kind, message = outcome
+        ET.SubElement(case, kind, {"message": message, "type": ""}).text = message
+        failures += kind == "failure"
+    suite.set("failures", str(int(suite.get("failures", "0")) + failures))
+    suite.set("skipped", str(sum(1 for kind, _ in outcomes.values() if kind == "skipped")))
+    tree.write(path, encoding="utf-8", xml_declaration=True)

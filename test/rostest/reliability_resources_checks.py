@@ -19,10 +19,9 @@ import unittest
 
 import cv2
 import rospy
-import rostest
 from sensor_msgs.msg import Image
 
-from reliability_common import REPO, output_dirs, peak_rss_mb, start_recorder
+from reliability_common import REPO, output_dirs, peak_rss_mb, rosrun_counting_skips, start_recorder
 from surgsync import rawlog
 from surgsync.clip import RawClip, errors, schema, validate_clip
 
@@ -223,7 +222,7 @@ def main():
     parser = argparse.ArgumentParser()
     parser.add_argument("--work", required=True)
     ARGS, _ = parser.parse_known_args(rospy.myargv(sys.argv)[1:])
-    rostest.rosrun("surgsync", "reliability_resources", ResourceChecks, sys.argv)
+    rosrun_counting_skips("surgsync", "reliability_resources", ResourceChecks, sys.argv)
 
 
 if __name__ == "__main__":

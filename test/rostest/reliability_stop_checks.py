@@ -4,7 +4,10 @@
 One round per stop method; in each, online_recorder and raw_logger record side by side and get the
 same stop after a seeded random delay. Output folders start with a clip at index 7 (and the
 detached_match output with offline_data/0) holding a sentinel file, which must come out untouched
-while the new recordings take the next indices.
+while the new recordings take the next indices. SIGKILL goes first, so that by the last round its
+online clip has long been idle: a copy of it is then finalized with nodes/repair_clip.py, which must
+give a clip that validates and whose every frame shows the capture time camera_sim published with
+its stamp (the ground truth of the camera publish log).
 """
 import argparse
 import json
@@ -25,12 +28,16 @@ import rostest
 from sensor_msgs.msg import Image
 from std_srvs.srv import Trigger
 
-from reliability_common import REPO, output_dirs, start_recorder, wait_for_frames
+from reliability_common import REPO, output_dirs, start_recorder, wait_for_frames, wait_until
 from surgsync.clip import RawClip, errors, schema, validate_clip
 from surgsync.clip.reader import frame_indices
+from surgsync.clip.repair import IDLE_S
+from surgsync.sim.ground_truth import decode_capture_time_ns
+from surgsync.sim.publish_log import read_publish_log
 
 ARGS = None
-STOPS = ("SIGINT", "SIGTERM", "service", "q", "SIGKILL")  # q: the key, typed into a pty as stdin
+LEFT_TOPIC, RIGHT_TOPIC = "/endoscope/left/image_raw", "/endoscope/right/image_raw"
+STOPS = ("SIGKILL", "SIGINT", "SIGTERM", "service", "q")  # q: the key, typed into a pty as stdin
 SENTINEL = "do_not_touch.txt"
 PRE_EXISTING_INDEX = 7
 # After SIGKILL an online clip is unfinished: these findings are expected, nothing else.
@@ -67,8 +74,29 @@ def detached_match(raw_dir, out):
                           timeout=120)
 
 
+def repair_copy(clip_dir, root):
+    """A copy of a killed online clip, finalized by nodes/repair_clip.py once the original has been
+    idle for the tool's IDLE_S (it refuses a clip that may still be recorded): (copy, result)."""
+    def newest_write_s():
+        return max(p.stat().st_mtime for p in [clip_dir, *clip_dir.rglob("*")])
+    wait_until(lambda: time.time() - newest_write_s() > IDLE_S + 0.5, IDLE_S + 30, f"{clip_dir} idle for {IDLE_S} s")
+    copy = root / "online" / clip_dir.name
+    shutil.copytree(clip_dir, copy)
+    result = subprocess.run([sys.executable, str(REPO / "nodes" / "repair_clip.py"), str(copy)],
+                            capture_output=True, text=True, timeout=120)
+    return copy, result
+
+
 class Rounds:
     results = {}
+    started = []  # every recorder started, stopped on the way out if a round failed half-way
+
+    @classmethod
+    def stop_leftovers(cls):
+        for process in cls.started:
+            if process.poll() is None:
+                process.kill()
+                process.wait()
 
     @classmethod
     def run(cls):
@@ -91,6 +119,7 @@ class Rounds:
             processes = {kind: start_recorder(kind, names[kind], cls.roots[kind], *common, log_dir=cls.work,
                                               stdin=terminals[kind][1])
                          for kind in cls.roots}
+            cls.started += processes.values()
             for kind, process in processes.items():
                 wait_for_frames(kind, cls.roots[kind], 30, process=process, existing=existing[kind])
             time.sleep(delay_s)
@@ -108,12 +137,24 @@ class Rounds:
             cls.results[stop] = outcome
             print(f"reliability_stop: {stop} after {delay_s:.2f} s: online rc {outcome['online_rc']}, "
                   f"logger rc {outcome['offline_rc']}, detached_match rc {outcome['match'].returncode}")
+        killed = cls.results["SIGKILL"]
+        killed["repaired_dir"], killed["repair"] = repair_copy(killed["online_dir"], cls.work / "repaired_root")
+        stamps = [RawClip(killed["repaired_dir"]).time_syn(i)["images"]["left"]
+                  for i in RawClip(killed["repaired_dir"]).indices]
+
+        def publish_log_covers_the_clip():  # camera_sim flushes it every rate_log_period_s
+            log = read_publish_log(ARGS.camera_publish_log)
+            return log if stamps and log.topic_records(LEFT_TOPIC)["stamp_ns"].max() >= max(stamps) else None
+        cls.camera_log = wait_until(publish_log_covers_the_clip, 30, "the camera publish log covers the killed clip")
 
 
 class StopChecks(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
-        Rounds.run()
+        try:
+            Rounds.run()
+        finally:
+            Rounds.stop_leftovers()
         cls.results = Rounds.results
 
     def test_clean_stops_leave_a_valid_online_clip(self):
@@ -144,6 +185,40 @@ class StopChecks(unittest.TestCase):
                 self.assertIsNotNone(image, f"frame {index} {camera}: not a whole PNG")
         codes = {issue.code for issue in errors(validate_clip(clip_dir))}
         self.assertLessEqual(codes, KILLED_CLIP_FINDINGS)
+
+    def test_repair_clip_finalizes_the_killed_clip_keeping_every_complete_frame(self):
+        """repair_clip.py on the killed online clip: exit 0, a clip that validates, no in-progress
+        marker, every complete frame kept (in left-stamp order, renumbered from 0) and nothing else."""
+        outcome = self.results["SIGKILL"]
+        repair = outcome["repair"]
+        self.assertEqual(repair.returncode, 0, repair.stdout + repair.stderr)
+        repaired = outcome["repaired_dir"]
+        self.assertEqual(errors(validate_clip(repaired)), [], repair.stdout)
+        self.assertFalse((repaired / schema.IN_PROGRESS_MARKER).exists())
+        killed = RawClip(outcome["online_dir"])
+        complete = sorted(killed.time_syn(i)["images"]["left"] for i in complete_frames(outcome["online_dir"]))
+        clip = RawClip(repaired)
+        self.assertEqual(clip.indices, list(range(len(clip))))
+        self.assertEqual([clip.time_syn(i)["images"]["left"] for i in clip.indices], complete)
+        report = json.loads((repaired / "recording_report.json").read_text())
+        self.assertTrue(report["cut_short"], report)
+
+    def test_every_frame_of_the_repaired_clip_shows_its_stamps_true_capture_time(self):
+        """Ground truth: each kept frame's left and right images decode to the time code camera_sim
+        drew into the frame it published with that stamp (publish log), so no frame kept another
+        frame's pixels or stamp through the kill and the renumbering."""
+        clip = RawClip(self.results["SIGKILL"]["repaired_dir"])
+        self.assertGreater(len(clip), 5)
+        # header.stamp = capture time + stereo_latency_ms + a jitter up to stereo_jitter_ms
+        latest_ns = (rospy.get_param("/camera_sim/stereo_latency_ms") + rospy.get_param("/camera_sim/stereo_jitter_ms")) * 1e6
+        for index in clip.indices:
+            images = clip.time_syn(index)["images"]
+            for camera, topic in (("left", LEFT_TOPIC), ("right", RIGHT_TOPIC)):
+                pixel_ns = decode_capture_time_ns(clip.read_image(camera, index))
+                # FrameTruthError names the frame when the time code is not the one published with the stamp
+                truth_ns = Rounds.camera_log.true_capture_ns(topic, images[camera], pixel_ns=pixel_ns)
+                self.assertTrue(0 <= images[camera] - truth_ns <= latest_ns + 1000,
+                                f"frame {index} {camera}: stamped {(images[camera] - truth_ns) / 1e6:.3f} ms after capture")
 
     def test_sigkill_leaves_the_calibration_in_the_online_clip(self):
         """camera_calibration/ is written as soon as both camera_info messages have arrived, so a
@@ -186,6 +261,7 @@ def main():
     parser = argparse.ArgumentParser()
     parser.add_argument("--work", required=True)
     parser.add_argument("--seed", type=int, default=20261213)
+    parser.add_argument("--camera-publish-log", required=True)
     ARGS, _ = parser.parse_known_args(rospy.myargv(sys.argv)[1:])
     rostest.rosrun("surgsync", "reliability_stop", StopChecks, sys.argv)
 

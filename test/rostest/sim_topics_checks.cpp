@@ -1,5 +1,8 @@
 // rostest node for sim_topics.test: every simulated topic has the dVRK name and type and runs at
 // its rate. C++ because rospy cannot keep up with ~30 kHz of kinematics messages.
+// The expected names and types are written out here from the dVRK's own interface (dVRK 2.2+ CRTK
+// naming, /work/shared/reference/dvrk-interfaces.md), not taken from the simulator's topic table:
+// a topic the simulator misnames, mistypes or forgets fails, whatever its table says.
 // Rates are judged on header stamps (the publisher's schedule: median stamp step = 1 / rate) and
 // on arrival counts with a loose floor, so a loaded 2-core machine does not fail the test.
 #include <gtest/gtest.h>
@@ -8,14 +11,14 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <set>
+#include <string>
+#include <vector>
 
 #include <ros/ros.h>
 #include <topic_tools/shape_shifter.h>
 
-#include "surgsync/sim/dvrk_topics.h"
 #include "surgsync/sim/header_stamp.h"
-#include "surgsync/sim/param_helpers.h"
-#include "surgsync/sim/trajectory.h"
 
 namespace surgsync {
 namespace sim {
@@ -32,30 +35,75 @@ struct Received {
   int64_t count = 0;
 };
 
+// The arms sim_topics.test starts (its `arms` launch argument).
+const std::vector<std::string> kArms = {"PSM1", "PSM2", "PSM3", "ECM"};
+
+// Per-arm topics of the dVRK ROS bridge (/<ARM>/<name>) that surgsync records, with their types
+// (cp: PoseStamped since dVRK 2.2, the simulator's default cp_message_type).
+struct DvrkArmTopic {
+  const char* name;
+  const char* type;
+  bool psm_only;
+};
+const std::vector<DvrkArmTopic> kRecordedArmTopics = {
+    {"measured_js", "sensor_msgs/JointState", false},
+    {"setpoint_js", "sensor_msgs/JointState", false},
+    {"measured_cp", "geometry_msgs/PoseStamped", false},
+    {"setpoint_cp", "geometry_msgs/PoseStamped", false},
+    {"local/measured_cp", "geometry_msgs/PoseStamped", false},
+    {"measured_cv", "geometry_msgs/TwistStamped", false},
+    {"jaw/measured_js", "sensor_msgs/JointState", true},
+    {"jaw/setpoint_js", "sensor_msgs/JointState", true},
+};
+// dVRK arm topics surgsync does not record: the simulator need not publish them, but one it does
+// publish must have the dVRK's name and type.
+const std::vector<DvrkArmTopic> kOtherArmTopics = {
+    {"local/setpoint_cp", "geometry_msgs/PoseStamped", false},
+    {"body/measured_cf", "geometry_msgs/WrenchStamped", false},
+    {"spatial/measured_cf", "geometry_msgs/WrenchStamped", false},
+    {"operating_state", "crtk_msgs/OperatingState", false},
+};
+
+bool isPsm(const std::string& arm) { return arm.rfind("PSM", 0) == 0; }
+
 std::map<std::string, Expected> expectedTopics(ros::NodeHandle& pnh) {
-  const std::optional<std::vector<Arm>> arms =
-      parseArmList(readParam<std::string>(pnh, "arms", "PSM1 PSM2 PSM3 ECM"), "arms");
-  const double arm_rate_hz = readParam<double>(pnh, "rate_hz", 1000.0);
-  const double stereo_hz = readParam<double>(pnh, "stereo_rate_hz", 60.0);
-  const double side_hz = readParam<double>(pnh, "side_rate_hz", 30.0);
+  double arm_rate_hz = 1000.0, stereo_hz = 60.0, side_hz = 30.0;
+  pnh.param("rate_hz", arm_rate_hz, arm_rate_hz);
+  pnh.param("stereo_rate_hz", stereo_hz, stereo_hz);
+  pnh.param("side_rate_hz", side_hz, side_hz);
   std::map<std::string, Expected> expected;
-  for (Arm arm : *arms) {
-    const ArmSpec& spec = armSpec(arm);
-    for (const ArmTopicSpec& topic : kArmTopics) {
-      if (topic.psm_only && !spec.is_psm) continue;
-      const char* type = topic.type == ArmTopicType::kJointState      ? "sensor_msgs/JointState"
-                         : topic.type == ArmTopicType::kCartesianPose ? "geometry_msgs/PoseStamped"
-                                                                      : "geometry_msgs/TwistStamped";
-      expected[std::string("/") + spec.name + "/" + topic.name] = {type, arm_rate_hz};
+  for (const std::string& arm : kArms) {
+    for (const DvrkArmTopic& topic : kRecordedArmTopics) {
+      if (topic.psm_only && !isPsm(arm)) continue;
+      expected["/" + arm + "/" + topic.name] = {topic.type, arm_rate_hz};
     }
-    if (spec.is_psm) expected[contactTopic(spec.name)] = {"sensor_msgs/Joy", 0.0};
+    // The contact sensor's digital input: an event on change (IO namespace IO/<io name>/).
+    if (isPsm(arm)) expected["/IO/IO1/" + arm + "_contact"] = {"sensor_msgs/Joy", 0.0};
   }
+  // gscam-style cameras, one namespace per camera of the rig.
   for (const auto& [base, hz] : {std::pair<std::string, double>{"/endoscope/left", stereo_hz},
                                  {"/endoscope/right", stereo_hz}, {"/side", side_hz}}) {
     expected[base + "/image_raw"] = {"sensor_msgs/Image", hz};
     expected[base + "/camera_info"] = {"sensor_msgs/CameraInfo", hz};
   }
   return expected;
+}
+
+// Every name and type the dVRK (and the camera rig) may publish under the simulated namespaces.
+std::map<std::string, std::string> dvrkNamesAndTypes(const std::map<std::string, Expected>& recorded) {
+  std::map<std::string, std::string> all;
+  for (const auto& [name, e] : recorded) all[name] = e.type;
+  for (const std::string& arm : kArms) {
+    for (const DvrkArmTopic& topic : kOtherArmTopics) all["/" + arm + "/" + topic.name] = topic.type;
+  }
+  return all;
+}
+
+bool inSimulatedNamespace(const std::string& name) {
+  for (const std::string& arm : kArms) {
+    if (name.rfind("/" + arm + "/", 0) == 0) return true;
+  }
+  return name.rfind("/IO/", 0) == 0 || name.rfind("/endoscope/", 0) == 0 || name.rfind("/side/", 0) == 0;
 }
 
 int64_t medianStepNs(std::vector<int64_t> stamps) {
@@ -68,10 +116,11 @@ int64_t medianStepNs(std::vector<int64_t> stamps) {
   return steps[steps.size() / 2];
 }
 
-TEST(SimTopics, NamesTypesAndRatesMatchTheDvrkTable) {
+TEST(SimTopics, NamesTypesAndRatesAreTheDvrkOnes) {
   ros::NodeHandle nh, pnh("~");
   const std::map<std::string, Expected> expected = expectedTopics(pnh);
-  const double window_s = readParam<double>(pnh, "window_s", 4.0);
+  double window_s = 4.0;
+  pnh.param("window_s", window_s, window_s);
 
   // 1. Every topic is advertised with the right type.
   std::map<std::string, std::string> advertised;
@@ -89,6 +138,16 @@ TEST(SimTopics, NamesTypesAndRatesMatchTheDvrkTable) {
   for (const auto& [name, e] : expected) {
     ASSERT_EQ(advertised.count(name), 1u) << name << " is not advertised";
     EXPECT_EQ(advertised[name], e.type) << name;
+  }
+  // Nothing else under the arm, IO and camera namespaces but dVRK names with dVRK types.
+  const std::map<std::string, std::string> dvrk = dvrkNamesAndTypes(expected);
+  for (const auto& [name, type] : advertised) {
+    if (!inSimulatedNamespace(name)) continue;
+    const auto known = dvrk.find(name);
+    EXPECT_NE(known, dvrk.end()) << name << " (" << type << ") is not a dVRK topic name";
+    if (known != dvrk.end()) {
+      EXPECT_EQ(type, known->second) << name;
+    }
   }
 
   // 2. Receive everything for a window.
@@ -112,7 +171,16 @@ TEST(SimTopics, NamesTypesAndRatesMatchTheDvrkTable) {
   }
   ros::AsyncSpinner spinner(2);
   spinner.start();
-  ros::WallDuration(1.5).sleep();  // connections up
+  // Connections up: every subscriber linked to its publisher (polled, with a deadline).
+  const ros::WallTime connect_deadline = ros::WallTime::now() + ros::WallDuration(30.0);
+  auto connected = [&subscribers] {
+    return std::all_of(subscribers.begin(), subscribers.end(),
+                       [](const ros::Subscriber& s) { return s.getNumPublishers() > 0; });
+  };
+  while (!connected() && ros::WallTime::now() < connect_deadline) ros::WallDuration(0.05).sleep();
+  for (const ros::Subscriber& s : subscribers) {
+    ASSERT_GT(s.getNumPublishers(), 0u) << s.getTopic() << ": no connection to its publisher in 30 s";
+  }
   {
     std::lock_guard<std::mutex> lock(mutex);
     measuring = true;
@@ -128,7 +196,9 @@ TEST(SimTopics, NamesTypesAndRatesMatchTheDvrkTable) {
   for (const auto& [name, e] : expected) {
     const Received& r = received[name];
     if (e.rate_hz == 0.0) {
-      if (r.count > 0) EXPECT_EQ(r.type, e.type) << name;
+      if (r.count > 0) {
+        EXPECT_EQ(r.type, e.type) << name;
+      }
       continue;  // an event input: published on change only
     }
     ASSERT_GT(r.count, 0) << name << " received nothing in " << window_s << " s";

@@ -95,10 +95,10 @@ rosrun surgsync validate_clip.py --no-images "${offline_clip}"
 
 echo "== 5/5 toolbox ============================================================================"
 rosrun surgsync process.py "${online_clip}" --stages rectify,reproject,quality --quiet
-rosrun surgsync sync_report.py "${online_clip}"
+rosrun surgsync sync_audit.py "${online_clip}" || echo "demo: sync_audit.py could not estimate the lag (see above)"
+rosrun surgsync sync_report.py "${online_clip}"  # with the audit's residual lag
 # The offline stage's cameras replayed pre-encoded frames: their true capture times are in the
 # simulator's publish log, not in their time code.
 rosrun surgsync sync_report.py "${offline_clip}" --camera-publish-log "${camera_log}"
-rosrun surgsync sync_audit.py "${online_clip}" || echo "demo: sync_audit.py could not estimate the lag (see above)"
 echo "demo done: online clip ${online_clip} (processed: ${online_clip}/preprocess/),"
 echo "           offline clip ${offline_clip}, raw log ${raw_dir}"

@@ -82,6 +82,8 @@ class ClipStamps:
     #: The capture latency the recorder removed from each camera's stamps (time_syn's
     #: camera_latency_ms); a camera not in it was matched at its header stamps (uncalibrated).
     camera_latency_ms: Dict[str, float] = dataclasses.field(default_factory=dict)
+    #: sync_audit.py's residual lag per camera (preprocess/sync_audit/sync_audit.json), if audited.
+    audit: Dict[str, Any] = dataclasses.field(default_factory=dict)
 
 
 def _decoder() -> Optional[Callable[[np.ndarray], Optional[int]]]:
@@ -171,7 +173,7 @@ def read_clip_stamps(path, ground_truth: bool = True, camera_log=None) -> ClipSt
             break
     problems = index_gap_problem(clip.indices) + stamp_order_problem(clip.indices, left)
     return ClipStamps(clip.variant.value, np.asarray(left, dtype=np.int64), offsets, truth, report, problems,
-                      latency_ms)
+                      latency_ms, _audit_of(clip.path))
 
 
 def latency_summary(offsets_ns: Sequence[int]) -> Dict[str, float]:
@@ -253,6 +255,7 @@ def report_for(clips: Sequence[ClipStamps]) -> Dict[str, Any]:
                       "per_clip": frequency},
         "drops": [drop_counts(c.report) if c.report is not None else None for c in clips],
         "camera_latency_ms": [c.camera_latency_ms for c in clips],
+        "sync_audit": [c.audit for c in clips],
     }
     if truth:
         result["ground_truth_error"] = {
@@ -343,6 +346,33 @@ def find_clip_folders(path: pathlib.Path) -> Tuple[List[pathlib.Path], bool]:
     return find_clips(path), True
 
 
+AUDIT_FILE = pathlib.Path("preprocess") / "sync_audit" / "sync_audit.json"
+
+
+def _audit_of(clip_path: pathlib.Path) -> Dict[str, Any]:
+    """camera -> {"lag_ms", "ci_ms", "identifiable"} from a sync_audit.py run on the clip, or {}."""
+    try:
+        cameras = json.loads((clip_path / AUDIT_FILE).read_text())["cameras"]
+    except (OSError, ValueError, KeyError, TypeError):
+        return {}
+    return {camera: {key: value.get(key) for key in ("lag_ms", "ci_ms", "identifiable")}
+            for camera, value in cameras.items() if isinstance(value, dict)}
+
+
+def audit_line(per_clip: Sequence[Mapping[str, Any]]) -> Optional[str]:
+    """The residual lag sync_audit.py estimated from tool motion, where it was run."""
+    parts = []
+    for clip in per_clip:
+        for camera, result in clip.items():
+            if result.get("identifiable") and result.get("lag_ms") is not None:
+                low, high = result.get("ci_ms") or (None, None)
+                interval = f" [{low:.2f}, {high:.2f}]" if low is not None else ""
+                parts.append(f"{camera} {result['lag_ms']:+.2f} ms{interval}")
+            else:
+                parts.append(f"{camera} not identifiable")
+    return "residual lag (sync_audit.py, from tool motion): " + ", ".join(parts) if parts else None
+
+
 def latency_applied_line(per_clip: Sequence[Mapping[str, float]]) -> str:
     """What camera latency the clips' stamps had removed (stamp-to-stamp latencies above are
     between capture times where it was, between arrival stamps where it was not)."""
@@ -382,6 +412,9 @@ def build_report(target, out_dir=None, plots: bool = True, ground_truth: bool = 
     for variant, report in reports.items():
         sections.append(f"{variant}: {report['clips']} clip(s), {report['frames']} frames\n" + topic_table(report))
         sections.append(f"{variant}: " + latency_applied_line(report["camera_latency_ms"]))
+        audited = audit_line(report["sync_audit"])
+        if audited:
+            sections.append(f"{variant}: {audited}")
         if "ground_truth_error" in report:
             sections.append(f"{variant}: ground-truth synchronization error (simulator time code)\n"
                             + topic_table(report, "ground_truth_error"))

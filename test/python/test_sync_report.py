@@ -92,3 +92,16 @@ def test_the_applied_camera_latency_is_stated():
     assert sync_report.latency_applied_line([{}, {}]).startswith("camera latency: uncalibrated")
     line = sync_report.latency_applied_line([{"left": 35.0, "right": 35.0}, {"left": 35.0, "side": 70.5}])
     assert line == "camera latency removed from the image stamps: left 35 ms, right 35 ms, side 70.5 ms"
+
+
+def test_the_audit_residual_lag_is_stated_where_the_clip_was_audited(tmp_path):
+    clip = tmp_path / "clip"
+    (clip / "preprocess" / "sync_audit").mkdir(parents=True)
+    (clip / "preprocess" / "sync_audit" / "sync_audit.json").write_text(json.dumps({"cameras": {
+        "left": {"lag_ms": 0.04, "ci_ms": [-0.09, 0.25], "identifiable": True},
+        "side": {"lag_ms": None, "ci_ms": None, "identifiable": False}}}))
+    audit = sync_report._audit_of(clip)
+    assert sync_report.audit_line([audit]) == ("residual lag (sync_audit.py, from tool motion): "
+                                               "left +0.04 ms [-0.09, 0.25], side not identifiable")
+    assert sync_report._audit_of(tmp_path / "not_audited") == {}
+    assert sync_report.audit_line([{}]) is None

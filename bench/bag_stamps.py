@@ -1,9 +1,12 @@
 #!/usr/bin/env python3
-"""bag_stamps.py <bag> <out.npz>: every message's header stamp per topic, and for images the true
-capture time decoded from the simulator's time code (-1 where unreadable).
+"""bag_stamps.py <bag> <out.npz>: every message's header stamp per topic, and for the first few
+images of each image topic (PIXEL_CHECKS) the time code decoded from the simulator's pixels, as
+(stamp, pixel time) pairs (-1 where unreadable) for a spot check against the publish log.
 
-A separate process because the rosbag Python API imports rospy, which the surgsync library never
-does; bench/run.py reads the .npz with surgsync.bench.runner.read_bag_stamps.
+Images' true capture times come from camera_sim's publish log by header stamp (the analysis), so
+no image is decoded beyond those few. A separate process because the rosbag Python API imports
+rospy, which the surgsync library never does; bench/run.py reads the .npz with
+surgsync.bench.runner.read_bag_stamps.
 """
 import sys
 
@@ -13,12 +16,14 @@ import rosbag
 from surgsync.bench.rosmsg import MessageFormatError, header_stamp_ns, image_bgr8
 from surgsync.sim import TimeCodeError, decode_capture_time_ns
 
+PIXEL_CHECKS = 5
+
 
 def main(argv):
     if len(argv) != 3:
         print(__doc__.splitlines()[0], file=sys.stderr)
         return 2
-    stamps, true = {}, {}
+    stamps, pixels = {}, {}
     try:
         bag = rosbag.Bag(argv[1])
     except (OSError, rosbag.ROSBagException) as err:
@@ -28,12 +33,12 @@ def main(argv):
         for topic, message, _ in bag.read_messages(raw=True):
             datatype, data = message[0], message[1]
             try:
-                if datatype == "sensor_msgs/Image":
-                    stamp_ns, pixels = image_bgr8(data)
+                if datatype == "sensor_msgs/Image" and len(pixels.get(topic, ())) < PIXEL_CHECKS:
+                    stamp_ns, image = image_bgr8(data)
                     try:
-                        true.setdefault(topic, []).append(decode_capture_time_ns(pixels))
+                        pixels.setdefault(topic, []).append((stamp_ns, decode_capture_time_ns(image)))
                     except TimeCodeError:
-                        true.setdefault(topic, []).append(-1)
+                        pixels.setdefault(topic, []).append((stamp_ns, -1))
                 else:
                     stamp_ns = header_stamp_ns(data)
             except MessageFormatError as err:
@@ -41,7 +46,7 @@ def main(argv):
                 return 1
             stamps.setdefault(topic, []).append(stamp_ns)
     arrays = {f"stamps{topic}": np.asarray(v, dtype=np.int64) for topic, v in stamps.items()}
-    arrays.update({f"true{topic}": np.asarray(v, dtype=np.int64) for topic, v in true.items()})
+    arrays.update({f"pixel{topic}": np.asarray(v, dtype=np.int64).reshape(-1, 2) for topic, v in pixels.items()})
     np.savez(argv[2], **arrays)
     return 0
 

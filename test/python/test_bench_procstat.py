@@ -5,8 +5,8 @@ import sys
 
 import pytest
 
-from surgsync.bench.procstat import (CLOCK_TICKS_PER_S, ProcStat, TreeMonitor, bytes_on_disk, descendants,
-                                     parse_proc_stat, parse_vm_hwm_bytes)
+from surgsync.bench.procstat import (CLOCK_TICKS_PER_S, ProcStat, TreeMonitor, TreeUsage, bytes_on_disk,
+                                     descendants, parse_proc_stat, parse_vm_hwm_bytes)
 
 
 def stat_line(pid, command, ppid, utime, stime):
@@ -17,7 +17,7 @@ def stat_line(pid, command, ppid, utime, stime):
 
 def test_stat_parsing_survives_commands_with_spaces_and_parentheses():
     stat = parse_proc_stat(stat_line(42, "odd ) name (x", 7, 150, 50))
-    assert stat == ProcStat(pid=42, command="odd ) name (x", ppid=7, cpu_ticks=200)
+    assert stat == ProcStat(pid=42, command="odd ) name (x", ppid=7, cpu_ticks=200, system_ticks=50)
 
 
 def test_stat_of_this_process_reads_real_fields():
@@ -55,6 +55,16 @@ def test_monitor_sums_the_tree_excludes_the_launcher_and_keeps_the_last_values()
     assert usage.cpu_s(exclude=[100]) == pytest.approx((90 + 10) / CLOCK_TICKS_PER_S)
     assert usage.peak_rss_sum_bytes(exclude=[100]) == 500
     assert usage.processes(exclude=[100]) == {101: "recorder", 102: "writer"}
+
+
+def test_usage_splits_the_kernel_share_and_sums_processes_of_one_command():
+    usage = TreeUsage()
+    usage.update(ProcStat(1, "nodelet", 0, 300, system_ticks=120), 0)
+    usage.update(ProcStat(2, "nodelet", 1, 100, system_ticks=30), 0)
+    usage.update(ProcStat(3, "dvrk_sim", 1, 50, system_ticks=5), 0)
+    assert usage.system_s() == pytest.approx(155 / CLOCK_TICKS_PER_S)
+    assert usage.system_s(exclude=[1]) == pytest.approx(35 / CLOCK_TICKS_PER_S)
+    assert usage.cpu_s_by_command(exclude=[3]) == {"nodelet": pytest.approx(400 / CLOCK_TICKS_PER_S)}
 
 
 def test_monitor_measures_a_real_busy_child():

@@ -13,6 +13,7 @@ import numpy as np
 
 from .. import matching
 from ..sync_report import ClipStamps, latency_summary, ns_to_s
+from .scenarios import camera_of
 
 #: Published records as surgsync.sim.publish_log writes them (fields stamp_ns, sample_ns, publish_wall_ns).
 Records = np.ndarray
@@ -33,8 +34,23 @@ class Window:
         return (wall_ns >= self.start_ns) & (wall_ns < self.end_ns)
 
 
+def true_capture_of(records: Records, stamps_ns: np.ndarray) -> np.ndarray:
+    """The true capture time (sample_ns) of each recorded header stamp, from the publish log records
+    of its topic; -1 where the stamp was never published."""
+    return _by_stamp(records, stamps_ns, "sample_ns")
+
+
+def pixel_time_of(records: Records, stamps_ns: np.ndarray) -> np.ndarray:
+    """The time code camera_sim put in the frame of each header stamp (pixel_ns); -1 if never published."""
+    return _by_stamp(records, stamps_ns, "pixel_ns")
+
+
 def publish_wall_of(records: Records, stamps_ns: np.ndarray) -> np.ndarray:
     """The publication wall time of each recorded stamp (-1 where the stamp was never published)."""
+    return _by_stamp(records, stamps_ns, "publish_wall_ns")
+
+
+def _by_stamp(records: Records, stamps_ns: np.ndarray, field: str) -> np.ndarray:
     stamps_ns = np.asarray(stamps_ns, dtype=np.int64)
     order = np.argsort(records["stamp_ns"], kind="stable")
     published = records["stamp_ns"][order]
@@ -42,7 +58,7 @@ def publish_wall_of(records: Records, stamps_ns: np.ndarray) -> np.ndarray:
         return np.full(stamps_ns.shape, -1, dtype=np.int64)
     position = np.clip(np.searchsorted(published, stamps_ns), 0, published.size - 1)
     found = published[position] == stamps_ns
-    return np.where(found, records["publish_wall_ns"][order][position], -1)
+    return np.where(found, records[field][order][position], -1).astype(np.int64)
 
 
 def recorded_window(published: Mapping[str, Records], recorded: Mapping[str, np.ndarray], duration_s: float,
@@ -134,11 +150,11 @@ def topic_label(ros_topic: str) -> Optional[str]:
     None for the master clock (left image) and for streams without latency (contact, camera_info, IO)."""
     if ros_topic.endswith("/camera_info") or ros_topic.endswith("/contact") or ros_topic.startswith("/IO/"):
         return None
-    if ros_topic.endswith("/image_raw"):
-        parts = ros_topic.strip("/").split("/")
-        if parts[-2] == "left":
+    camera = camera_of(ros_topic)
+    if camera is not None:
+        if camera == "left":
             return None
-        return "image_right" if parts[-2] == "right" else "image_side"
+        return "image_right" if camera == "right" else "image_side"
     arm, _, rest = ros_topic.strip("/").partition("/")
     return f"{arm}/{rest.replace('/', '_')}" if rest else None
 

@@ -24,6 +24,7 @@ class ProcStat:
     command: str
     ppid: int
     cpu_ticks: int  # utime + stime
+    system_ticks: int = 0  # stime alone: the kernel working for the process (copies, I/O)
 
 
 def parse_proc_stat(text: str) -> ProcStat:
@@ -32,7 +33,7 @@ def parse_proc_stat(text: str) -> ProcStat:
     fields = text[close_paren + 2:].split()
     # fields[0] is field 3 (state): ppid is field 4, utime 14, stime 15
     return ProcStat(pid=int(text[:open_paren]), command=text[open_paren + 1:close_paren], ppid=int(fields[1]),
-                    cpu_ticks=int(fields[11]) + int(fields[12]))
+                    cpu_ticks=int(fields[11]) + int(fields[12]), system_ticks=int(fields[12]))
 
 
 def parse_vm_hwm_bytes(status_text: str) -> int:
@@ -72,15 +73,32 @@ class TreeUsage:
     cpu_ticks: Dict[int, int] = dataclasses.field(default_factory=dict)
     peak_rss_bytes: Dict[int, int] = dataclasses.field(default_factory=dict)
     commands: Dict[int, str] = dataclasses.field(default_factory=dict)
+    system_ticks: Dict[int, int] = dataclasses.field(default_factory=dict)
 
     def update(self, stat: ProcStat, hwm_bytes: int) -> None:
         self.cpu_ticks[stat.pid] = max(stat.cpu_ticks, self.cpu_ticks.get(stat.pid, 0))
+        self.system_ticks[stat.pid] = max(stat.system_ticks, self.system_ticks.get(stat.pid, 0))
         self.peak_rss_bytes[stat.pid] = max(hwm_bytes, self.peak_rss_bytes.get(stat.pid, 0))
         self.commands[stat.pid] = stat.command
 
     def cpu_s(self, exclude: Iterable[int] = ()) -> float:
         skip = set(exclude)
         return ticks_to_s(sum(t for pid, t in self.cpu_ticks.items() if pid not in skip))
+
+    def system_s(self, exclude: Iterable[int] = ()) -> float:
+        """The kernel's share of cpu_s."""
+        skip = set(exclude)
+        return ticks_to_s(sum(t for pid, t in self.system_ticks.items() if pid not in skip))
+
+    def cpu_s_by_command(self, exclude: Iterable[int] = ()) -> Dict[str, float]:
+        """CPU seconds per command name (processes of one name summed)."""
+        skip = set(exclude)
+        per: Dict[str, float] = {}
+        for pid, ticks in self.cpu_ticks.items():
+            if pid not in skip:
+                command = self.commands.get(pid, "?")
+                per[command] = per.get(command, 0.0) + ticks_to_s(ticks)
+        return per
 
     def peak_rss_sum_bytes(self, exclude: Iterable[int] = ()) -> int:
         """Sum over the processes of each one's peak: an upper bound of the tree's simultaneous peak

@@ -2,6 +2,9 @@
 
 #include <H5public.h>
 #include <libdeflate.h>
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
@@ -35,6 +38,7 @@ namespace {
 
 constexpr char kReportFile[] = "recording_report.json";
 constexpr std::chrono::milliseconds kSyncPeriod(2);
+constexpr int kWriterNice = 10;  // writer threads' nice value (below the callbacks and the publisher)
 
 int64_t nowNs() { return recorder::rosTimeToNs(ros::Time::now()); }
 
@@ -316,6 +320,10 @@ void OnlineRecorder::emit(std::vector<Policy::Match>&& matches, int64_t decided_
 }
 
 void OnlineRecorder::writerLoop() {
+  // The writers are the bulk of the CPU; below normal priority they take what receiving, matching
+  // and publishing ~synced leave (those must not wait behind a PNG), and the adaptive effort and
+  // the queue absorb the difference. Linux: a thread's own nice value.
+  setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), kWriterNice);
   PngBackend backend = PngBackend::kFast;
   parsePngBackend(config_.png_encoder, &backend);
   PngEncoder encoder(backend, png_effort_ ? config_.png_effort : config_.png_compression);

@@ -104,10 +104,19 @@ class CameraRecordOnline(unittest.TestCase):
         depth_m = rospy.get_param("/dvrk_sim/tissue_depth_m")
         seed = rospy.get_param("/dvrk_sim/seed")
         compared = 0
+        seen = set()
         for index in self.clip.indices:
-            left_ns = self.clip.time_syn(index)["images"]["left"]
+            time_syn = self.clip.time_syn(index)
+            left_ns = time_syn["images"]["left"]
             labels = self.clip.contact(index)
+            held = (time_syn.get("raw") or {}).get("contact_stamps") or {}
             for psm in CONTACT_PSMS:
+                # Before the recorder's first contact message (a loaded machine connects it late)
+                # the state is unknown: written 0 and counted as optional_absent, only at the start.
+                if psm not in held:
+                    self.assertNotIn(psm, seen, f"frame {index} {psm}: contact state missing after it was held")
+                    continue
+                seen.add(psm)
                 window = [ground_truth.in_contact(psm, t, tissue_depth_m=depth_m, seed=seed)
                           for t in (left_ns - CROSSING_MARGIN_NS, left_ns)]
                 if window[0] != window[1]:

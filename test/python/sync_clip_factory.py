@@ -42,6 +42,8 @@ from surgsync.sim.ground_truth import (TIP_MARKER_COLOURS_BGR, decode_capture_ti
                                        simulator_parameters, tip_marker_radius_px, true_tip_pixel)
 from surgsync.sim.trajectory import DEFAULT_SEED
 
+from clip_factory import _sim_topics as _topics  # one model of the topics dvrk_sim publishes
+
 SIZE = (320, 240)
 FPS = 30.0
 SECONDS = 8.0
@@ -153,17 +155,6 @@ def render(camera: str, t_ns: int, background: np.ndarray, seed: int, size: Tupl
                    cv2.LINE_8, SUBPIXEL_BITS)
     encode_time_code(t_ns if time_code_ns is None else time_code_ns, frame)
     return frame
-
-
-def _topics(arm: str, state) -> dict:
-    joints = {"position": state.position, "velocity": state.velocity, "effort": state.effort}
-    cp = {"position": state.position_m, "orientation": state.orientation_xyzw}
-    topics = {"measured_js": joints, "setpoint_js": joints, "measured_cp": cp, "setpoint_cp": cp,
-              "local_measured_cp": cp, "measured_cv": {"linear": state.linear_mps, "angular": state.angular_radps}}
-    if arm in schema.PSM_ARMS:
-        jaw = {"position": [state.jaw_position_rad]}
-        topics.update(jaw_measured_js=jaw, jaw_setpoint_js=jaw)
-    return topics
 
 
 def scaled_calibration(camera: str, size: Tuple[int, int]) -> CameraCalibration:

@@ -416,7 +416,8 @@ def build_report(target, out_dir=None, plots: bool = True, ground_truth: bool = 
         if audited:
             sections.append(f"{variant}: {audited}")
         if "ground_truth_error" in report:
-            sections.append(f"{variant}: ground-truth synchronization error (simulator time code)\n"
+            source = "simulator publish log" if camera_log is not None else "simulator time code"
+            sections.append(f"{variant}: ground-truth synchronization error ({source})\n"
                             + topic_table(report, "ground_truth_error"))
         counters = [d for d in report["drops"] if d is not None]
         if counters:

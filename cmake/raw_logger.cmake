@@ -30,7 +30,10 @@ target_link_libraries(surgsync_raw_logger PUBLIC surgsync_offline surgsync_recor
 add_dependencies(surgsync_raw_logger ${catkin_EXPORTED_TARGETS})
 add_executable(raw_logger nodes/raw_logger.cpp)
 target_link_libraries(raw_logger surgsync_raw_logger)
-install(TARGETS raw_logger surgsync_offline surgsync_raw_logger
+# The stream table as JSON (no master): bag_to_raw.py chooses its topics with it.
+add_executable(stream_table nodes/stream_table.cpp)
+target_link_libraries(stream_table surgsync_raw_logger)
+install(TARGETS raw_logger stream_table surgsync_offline surgsync_raw_logger
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
 
@@ -46,6 +49,10 @@ if(CATKIN_ENABLE_TESTING)
   if(TARGET online_recorder AND TARGET camera_sim AND TARGET dvrk_sim)
     add_rostest(test/rostest/compressed_record.test
       DEPENDENCIES raw_logger online_recorder camera_sim dvrk_sim)
+  endif()
+  # rosbag record of the simulator -> bag_to_raw.py -> detached_match.py, against ground truth.
+  if(TARGET dvrk_sim AND TARGET camera_sim)
+    add_rostest(test/rostest/bag_import.test DEPENDENCIES stream_table dvrk_sim camera_sim)
   endif()
 endif()
 

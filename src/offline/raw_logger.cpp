@@ -98,6 +98,23 @@ bool makeDir(const std::string& path) { return ::mkdir(path.c_str(), 0755) == 0 
 
 }  // namespace
 
+nlohmann::json streamManifestEntry(const StreamSpec& spec, const std::string& codec) {
+  nlohmann::json entry = {{"id", spec.id},     {"topic", spec.topic},   {"kind", kindName(spec.kind)},
+                          {"arm", spec.arm},   {"required", spec.required}, {"clip_topic", clipTopicOf(spec)}};
+  if (spec.kind == SampleKind::kImage) {
+    const std::string stem = spec.camera_row->raw_video_stem;
+    const std::optional<VideoCodecInfo> info = findVideoCodec(codec);
+    entry["file"] = stem + (info ? info->extension : std::string());
+    entry["timetable"] = "meta/" + stem + "_timetable.json";
+    entry["codec"] = codec;
+    entry["image_transport"] = recorder::imageTransportName(spec.image_transport);
+    entry["info_topic"] = spec.info_topic;
+  } else {
+    entry["file"] = kinFileOf(spec);
+  }
+  return entry;
+}
+
 nlohmann::json xmlRpcToJson(XmlRpc::XmlRpcValue& value) {
   switch (value.getType()) {
     case XmlRpc::XmlRpcValue::TypeBoolean:
@@ -340,23 +357,14 @@ void RawLogger::writeStartFiles() {
   start_wall_ns_ = wallNowNs();
   nlohmann::json manifest = nlohmann::json::array();
   for (const StreamSpec& spec : streams_) {
-    nlohmann::json entry = {{"id", spec.id},     {"topic", spec.topic},   {"kind", kindName(spec.kind)},
-                            {"arm", spec.arm},   {"required", spec.required}, {"clip_topic", clipTopicOf(spec)}};
+    nlohmann::json entry = streamManifestEntry(spec, options_.encoder.codec);
     if (spec.kind == SampleKind::kImage) {
-      const std::string stem = spec.camera_row->raw_video_stem;
-      entry["file"] = stem + findVideoCodec(options_.encoder.codec)->extension;
-      entry["timetable"] = "meta/" + stem + "_timetable.json";
-      entry["codec"] = options_.encoder.codec;
-      entry["image_transport"] = recorder::imageTransportName(spec.image_transport);
       // Raw stamps are kept; detached_match.py removes this latency (docs/raw_log_format.md).
       const auto latency = config_.camera_latency.find(spec.id);
       if (latency != config_.camera_latency.end()) {
         entry["latency_ms"] = latency->second.latency_ms;
         entry["latency_source"] = latency->second.source;
       }
-      entry["info_topic"] = spec.info_topic;
-    } else {
-      entry["file"] = kinFileOf(spec);
     }
     manifest.push_back(entry);
   }

@@ -72,6 +72,13 @@ def encode_kin_log(topic: str, message_type: KinMessageType, group_counts: Seque
                    stamps_ns: Sequence[int], receive_ns: Sequence[int],
                    values: np.ndarray) -> bytes:
     """The bytes of a complete log file (the C++ writer's twin; used by tests and tools)."""
+    header = encode_kin_log_header(topic, message_type, group_counts)
+    value_count = int(sum(group_counts))
+    return header + encode_kin_records(stamps_ns, receive_ns, values, value_count)
+
+
+def encode_kin_log_header(topic: str, message_type: KinMessageType, group_counts: Sequence[int]) -> bytes:
+    """The header of a log file (padded to a multiple of 8 bytes)."""
     if not 1 <= len(group_counts) <= _MAX_GROUPS:
         raise ValueError(f"1..{_MAX_GROUPS} groups, got {len(group_counts)}")
     name = topic.encode("utf-8")
@@ -81,13 +88,18 @@ def encode_kin_log(topic: str, message_type: KinMessageType, group_counts: Seque
     counts = list(group_counts) + [0] * (_MAX_GROUPS - len(group_counts))
     header = _FIXED_HEADER.pack(KIN_LOG_MAGIC, KIN_LOG_VERSIONS[-1], int(message_type),
                                 len(group_counts), header_bytes, record_bytes, len(name), *counts)
-    header = (header + name).ljust(header_bytes, b"\0")
+    return (header + name).ljust(header_bytes, b"\0")
+
+
+def encode_kin_records(stamps_ns: Sequence[int], receive_ns: Sequence[int], values: np.ndarray,
+                       value_count: int) -> bytes:
+    """The records of a log file (appended after its header)."""
     values = np.asarray(values, dtype="<f8").reshape(len(stamps_ns), value_count)
     records = np.zeros(len(stamps_ns), dtype=_record_dtype(value_count))
     records["stamp_ns"] = stamps_ns
     records["receive_ns"] = receive_ns
     records["values"] = values
-    return header + records.tobytes()
+    return records.tobytes()
 
 
 def _record_dtype(value_count: int) -> np.dtype:

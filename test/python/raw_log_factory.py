@@ -14,6 +14,7 @@ import numpy as np
 from surgsync import rawlog
 from surgsync.clip.calibration import CameraCalibration, dump_camera_yaml
 from surgsync.rawlog import KinMessageType
+from surgsync.rawlog_writer import MjpegVideoWriter
 
 T0_NS = 1_700_000_000_000_000_000
 WIDTH, HEIGHT = 32, 24
@@ -68,27 +69,25 @@ def frame_image(number):
 
 
 def write_video(raw, stem, stamps_ns, finalized=True, codec="mjpeg"):
-    video = bytearray()
-    entries = []
-    writer = None
-    if codec == "ffv1":
-        writer = cv2.VideoWriter(str(raw / f"{stem}.mkv"), cv2.CAP_FFMPEG, cv2.VideoWriter_fourcc(*"FFV1"), 30.0,
-                                 (WIDTH, HEIGHT))
-    for number, stamp in enumerate(stamps_ns):
-        entry = {"frame": number, "timestamp_ns": int(stamp), "receive_ns": int(stamp) + 3_000_000}
-        if writer is not None:
-            writer.write(frame_image(number))
-        else:
+    timetable = raw / "meta" / f"{stem}_timetable.json"
+    if codec == "mjpeg":  # through the one Python writer of the format
+        mjpeg = MjpegVideoWriter(raw / f"{stem}.mjpeg", timetable)
+        for number, stamp in enumerate(stamps_ns):
             ok, jpeg = cv2.imencode(".jpg", frame_image(number), [cv2.IMWRITE_JPEG_QUALITY, 95])
             assert ok
-            entry.update(byte_offset=len(video), byte_size=len(jpeg))
-            video += jpeg.tobytes()
-        entries.append(entry)
-    if writer is not None:
-        writer.release()
-    else:
-        (raw / f"{stem}.mjpeg").write_bytes(bytes(video))
-    timetable = raw / "meta" / f"{stem}_timetable.json"
+            mjpeg.append(jpeg.tobytes(), int(stamp), int(stamp) + 3_000_000)
+        mjpeg.close(finalize=finalized)
+        if not len(stamps_ns):  # the writer creates its files at the first frame; the logger at start
+            (raw / f"{stem}.mjpeg").write_bytes(b"")
+            timetable.write_text("[]" if finalized else "")
+        return
+    entries = []
+    writer = cv2.VideoWriter(str(raw / f"{stem}.mkv"), cv2.CAP_FFMPEG, cv2.VideoWriter_fourcc(*"FFV1"), 30.0,
+                             (WIDTH, HEIGHT))
+    for number, stamp in enumerate(stamps_ns):
+        entries.append({"frame": number, "timestamp_ns": int(stamp), "receive_ns": int(stamp) + 3_000_000})
+        writer.write(frame_image(number))
+    writer.release()
     if finalized:
         timetable.write_text(json.dumps(entries))
     else:

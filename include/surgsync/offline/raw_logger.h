@@ -31,6 +31,10 @@ struct RawLoggerOptions {
   double status_period_s = 5.0;  // a status line this often while recording (0: never)
 };
 
+// One stream's entry of meta/streams.json (without the camera latency, which comes from the
+// config): also printed by the stream_table tool, so bag_to_raw.py writes the logger's manifest.
+nlohmann::json streamManifestEntry(const recorder::StreamSpec& spec, const std::string& codec);
+
 // Driven by recorder::runRecording() (node: nodes/raw_logger.cpp, nodelet:
 // src/nodelets/raw_logger_nodelet.cpp); needs a running spinner.
 class RawLogger : public recorder::Recording {

@@ -5,7 +5,12 @@ SURGSYNC_ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 # The workspace lives under build/: rosrun skips <package>/build/ when it searches the package for
 # executables, so the workspace seen again through its own src/ link is not a second match.
 SURGSYNC_WS="${SURGSYNC_WS:-${SURGSYNC_ROOT}/build/ws}"
-export SURGSYNC_ROOT SURGSYNC_WS
+# The project's Python venv (scripts/install_venv.sh): PyPI packages Debian 12 lacks (pyarrow), with the
+# system's site-packages visible. SURGSYNC_PYTHON runs the tests: the venv's python once it exists.
+SURGSYNC_VENV="${SURGSYNC_VENV:-${SURGSYNC_ROOT}/build/venv}"
+SURGSYNC_PYTHON=/usr/bin/python3
+[ -x "${SURGSYNC_VENV}/bin/python3" ] && SURGSYNC_PYTHON="${SURGSYNC_VENV}/bin/python3"
+export SURGSYNC_ROOT SURGSYNC_WS SURGSYNC_VENV SURGSYNC_PYTHON
 export ROS_LOG_DIR="${ROS_LOG_DIR:-${SURGSYNC_WS}/log}"
 export PYTHONUNBUFFERED=1
 

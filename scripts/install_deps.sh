@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Install the Debian packages in deps/debian-packages.txt (idempotent: does nothing when all
-# are present). rosdep is not used: its index is unreachable from isolated lab networks.
+# Install the Debian packages in deps/debian-packages.txt, then the project's Python venv
+# (scripts/install_venv.sh: deps/python-requirements.txt from PyPI). Idempotent: does nothing when
+# all are present. rosdep is not used: its index is unreachable from isolated lab networks.
 set -euo pipefail
 source "$(dirname "$0")/common.sh"
 list="${SURGSYNC_ROOT}/deps/debian-packages.txt"
@@ -11,7 +12,7 @@ for p in "${pkgs[@]}"; do
 done
 if [ ${#missing[@]} -eq 0 ]; then
   echo "surgsync: all ${#pkgs[@]} Debian packages present"
-  exit 0
+  exec bash "${SURGSYNC_ROOT}/scripts/install_venv.sh"
 fi
 echo "surgsync: installing ${#missing[@]} Debian packages: ${missing[*]}"
 sudo=""
@@ -20,3 +21,4 @@ export DEBIAN_FRONTEND=noninteractive
 $sudo apt-get update -qq
 $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
 echo "surgsync: Debian packages installed"
+exec bash "${SURGSYNC_ROOT}/scripts/install_venv.sh"

@@ -31,7 +31,8 @@ catkin_make run_tests -j1 2>&1 | tee "${logs}/run_tests.log" \
   | python3 "${SURGSYNC_ROOT}/scripts/test_progress.py" suites "${results}"
 cd "${SURGSYNC_ROOT}"
 echo "test: pytest test/python (log: ${logs}/pytest.log)"
-python3 -m pytest -q -p no:cacheprovider test/python --junitxml="${results}/pytest-python.xml" "$@" 2>&1 \
+# The venv's python (scripts/install_venv.sh) where it exists: it has pyarrow for the LeRobot export.
+"${SURGSYNC_PYTHON}" -m pytest -q -p no:cacheprovider test/python --junitxml="${results}/pytest-python.xml" "$@" 2>&1 \
   | tee "${logs}/pytest.log" | python3 "${SURGSYNC_ROOT}/scripts/test_progress.py" pytest
 echo "test: all suites run in $((SECONDS - start_s)) s"
 python3 "${SURGSYNC_ROOT}/scripts/test_summary.py" "${results}"

@@ -15,9 +15,14 @@ import pytest
 
 import clip_factory as factory
 
-pa = pytest.importorskip("pyarrow", reason="pyarrow comes from the project venv: run make deps, "
-                                           "then pytest with build/venv/bin/python3")
-import pyarrow.parquet as pq  # noqa: E402
+try:
+    import pyarrow.parquet as pq
+except ImportError:
+    # Under make test (scripts/common.sh exports SURGSYNC_VENV) the set-up must have made the venv: fail.
+    if os.environ.get("SURGSYNC_VENV"):
+        raise
+    pytest.skip("pyarrow comes from the project venv: run make deps, then pytest with build/venv/bin/python3",
+                allow_module_level=True)
 
 av = pytest.importorskip("av", reason="PyAV is the Debian package python3-av (make deps)")
 

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 import fractions
+import os
 import pathlib
 from typing import Dict, Optional
 
@@ -82,6 +83,7 @@ class VideoFileWriter:
         self.path, self.fps, self.size = path, fps, (height, width)
         self.frames = 0
         self.encoded_bytes = 0  # packets muxed so far: the file's size, less the container's index
+        os.environ.setdefault("SVT_LOG", "2")  # SVT-AV1 prints its banner at level 3 (info); warnings stay
         self._container = av.open(str(path), mode="w", format="mp4")
         self._stream = self._container.add_stream(preset.encoder, rate=fractions.Fraction(fps))
         self._stream.width, self._stream.height, self._stream.pix_fmt = width, height, preset.pix_fmt
@@ -112,6 +114,11 @@ class VideoFileWriter:
         self._container.close()
 
 
+def _codec_name(decoder: str) -> str:
+    """The format's name, as LeRobot records it, from the decoder's (libdav1d and libaom-av1 decode av1)."""
+    return "av1" if "av1" in decoder or decoder == "libdav1d" else decoder
+
+
 def video_info(path: pathlib.Path) -> Dict[str, object]:
     """The ``info`` of a LeRobot video feature, read back from the file (as LeRobot itself reads it)."""
     av = _import_av()
@@ -119,8 +126,7 @@ def video_info(path: pathlib.Path) -> Dict[str, object]:
         stream = container.streams.video[0]
         pix_fmt = stream.codec_context.pix_fmt
         return {"video.height": stream.height, "video.width": stream.width,
-                "video.codec": stream.codec_context.codec.name if stream.codec_context.codec.name != "libdav1d"
-                else "av1",
+                "video.codec": _codec_name(stream.codec_context.codec.name),
                 "video.pix_fmt": pix_fmt, "video.is_depth_map": False,
                 "video.fps": int(round(float(stream.average_rate or stream.base_rate))),
                 "video.channels": 3, "has_audio": False}

@@ -403,3 +403,24 @@ def test_node_runs_as_a_script(tmp_path, messages):
     assert done.returncode == 0, done.stderr
     assert "wrote" in done.stdout
     assert os.access(REPO_ROOT / "nodes" / "bag_to_raw.py", os.X_OK)
+
+
+def test_messages_that_cannot_be_samples_are_counted_not_fatal(tmp_path, capsys, messages):
+    bad = list(messages)
+    png = CompressedImage(format="png", data=b"\x89PNG\r\n\x1a\n")
+    png.header.stamp = _time(T0_NS + 500_000_000)
+    wrong = JointState(position=[1.0])  # a joint state on a pose topic
+    wrong.header.stamp = _time(T0_NS + 500_000_000)
+    bad += [(T0_NS + 500_000_001, "/side/image_raw/compressed", png), (T0_NS + 500_000_001, "/PSM1/measured_cp", wrong)]
+    bad.sort(key=lambda item: item[0])
+    bag = write_bag(tmp_path / "bad.bag", bad)
+    rc, _, err = convert(capsys, bag, "--out", tmp_path / "data")
+    assert rc == 0, err
+    assert "side: 1 message(s) not converted: PNG-compressed image" in err
+    assert "PSM1/measured_cp: 1 message(s) not converted: " in err
+    raw = raw_dirs(tmp_path / "data")[0]
+    assert_raw_log_holds(raw, messages)  # everything else, exactly
+    assert json.loads((raw / "meta" / "side1_dropped.json").read_text()) == [
+        {"timestamp_ns": T0_NS + 500_000_000, "reason": "rejected"}]
+    report = json.loads((raw / "meta" / "recording_report.json").read_text())
+    assert report["topics"]["PSM1/measured_cp"]["messages_rejected"] == 1

@@ -119,22 +119,36 @@ def all_topics(bags: Sequence[OpenBag]) -> Dict[str, str]:
     return topics
 
 
+class Undecodable:
+    """A message whose bytes do not deserialize as its connection's type (passed on, then rejected)."""
+
+    def __init__(self, datatype: str, error: Exception):
+        self._type = datatype
+        self.error = f"{type(error).__name__}: {error}"
+
+
 def _messages(index: int, bag: OpenBag, topics: Sequence[str]) -> Iterator[Tuple[int, int, str, object]]:
     """(receive ns, bag index, topic, message) in the bag's time order; a read error ends the
-    bag (kept in read_error) instead of the conversion."""
+    bag (kept in read_error) instead of the conversion. Messages are deserialized here, one by
+    one, so that one bad message is one rejected sample, not the end of the bag."""
     wanted = [t for t in topics if t in bag.topics]
     if not wanted:
         return
-    iterator = bag.bag.read_messages(topics=wanted)
+    iterator = bag.bag.read_messages(topics=wanted, raw=True)
     while True:
         try:
-            topic, message, t = next(iterator)
+            topic, (datatype, data, _, _, pytype), t = next(iterator)
         except StopIteration:
             return
         except Exception as err:  # a damaged chunk: rosbag and genpy raise many types
             bag.read_error = f"{type(err).__name__}: {err}"
             return
         bag.messages_read += 1
+        try:
+            message = pytype()
+            message.deserialize(data)
+        except Exception as err:  # genpy raises struct.error, DeserializationError, ValueError...
+            message = Undecodable(datatype, err)
         yield t.to_nsec(), index, topic, message
 
 

@@ -42,9 +42,17 @@ def stamp_ns_or_zero(message) -> int:
         return 0
 
 
+def check_decoded(message) -> None:
+    """Rejected for a message that did not deserialize (bags.Undecodable)."""
+    error = getattr(message, "error", None)
+    if isinstance(error, str):
+        raise Rejected(f"{message._type} message does not deserialize ({error})")
+
+
 def kinematic_groups(kind: str, message) -> List[Sequence[float]]:
     """The value groups of one kinematic/contact message for a stream of `kind` (the manifest's
     joint_state, pose, twist, contact); *_cp as PoseStamped or TransformStamped (pre-2.2 dVRK)."""
+    check_decoded(message)
     msg_type = getattr(message, "_type", "")
     if kind == "joint_state" and msg_type == "sensor_msgs/JointState":
         return [message.position, message.velocity, message.effort]
@@ -95,6 +103,7 @@ def jpeg_size(data: bytes) -> Tuple[int, int]:
 def compressed_jpeg(message) -> Tuple[bytes, int, int]:
     """The camera's JPEG exactly as published, SOI to its end-of-image marker (padding after it is
     not stored), and its size; PNG and other formats are Rejected (fromCompressedImage)."""
+    check_decoded(message)
     if getattr(message, "_type", "") != "sensor_msgs/CompressedImage":
         raise Rejected(f"message type {getattr(message, '_type', '?')} on a compressed image topic")
     fmt = (message.format or "").lower()
@@ -113,6 +122,7 @@ def compressed_jpeg(message) -> Tuple[bytes, int, int]:
 
 def raw_bgr(message) -> np.ndarray:
     """A sensor_msgs/Image as BGR (bgr8, rgb8, bgra8, rgba8, mono8, as fromImage accepts)."""
+    check_decoded(message)
     if getattr(message, "_type", "") != "sensor_msgs/Image":
         raise Rejected(f"message type {getattr(message, '_type', '?')} on a raw image topic")
     encoding = message.encoding

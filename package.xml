@@ -32,6 +32,7 @@
   <!-- recorders: JSON files, PNG deflate/CRC (deps/debian-packages.txt is the install list) -->
   <build_depend>nlohmann-json-dev</build_depend>
   <depend>libdeflate-dev</depend>
+  <depend>libjpeg</depend>
 
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-opencv</exec_depend>

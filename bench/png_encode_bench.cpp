@@ -98,11 +98,12 @@ int main(int argc, char** argv) {
   for (PngBackend backend : {PngBackend::kLibdeflate, PngBackend::kOpenCv}) {
     for (int level : {0, 1, 3, 6}) {
       PngEncoder encoder(backend, level);
-      if (!time(repeats, [&] { return encoder.encode(image, &png, &error); }, &ms)) {
+      surgsync::recorder::ByteBuffer encoded;
+      if (!time(repeats, [&] { return encoder.encode(image, &encoded, &error); }, &ms)) {
         std::printf("encode failed: %s\n", error.c_str());
         return 1;
       }
-      print(backend == PngBackend::kLibdeflate ? "libdeflate" : "opencv", level, ms, png.size(),
+      print(backend == PngBackend::kLibdeflate ? "libdeflate" : "opencv", level, ms, encoded.size(),
             raw_bytes);
     }
   }

@@ -9,7 +9,9 @@ find_package(yaml-cpp REQUIRED)  # checking calibration_dir files at start
 add_library(surgsync_image_frame
   src/recorder/jpeg.cpp
   src/recorder/samples.cpp)
-target_link_libraries(surgsync_image_frame PUBLIC ${OpenCV_LIBRARIES})
+find_package(JPEG REQUIRED)  # libjpeg-turbo: compressed frames decoded straight to BGR
+target_include_directories(surgsync_image_frame PRIVATE ${JPEG_INCLUDE_DIRS})
+target_link_libraries(surgsync_image_frame PUBLIC ${OpenCV_LIBRARIES} PRIVATE ${JPEG_LIBRARIES})
 
 add_library(surgsync_recorder_common
   src/recorder/calibration_io.cpp
@@ -40,7 +42,8 @@ if(CATKIN_ENABLE_TESTING)
     test/gtest/test_recorder_config.cpp
     test/gtest/test_recorder_camera_latency.cpp
     test/gtest/test_recorder_conversions.cpp
-    test/gtest/test_recorder_jpeg.cpp)
+    test/gtest/test_recorder_jpeg.cpp
+    test/gtest/test_recorder_file_io.cpp)
   if(TARGET test_recorder_common)
     target_link_libraries(test_recorder_common surgsync_recorder_common GTest::gtest_main)
   endif()

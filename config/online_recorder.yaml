@@ -7,10 +7,12 @@ arrival_wait_ms: 500.0    # a stream with no sample after the left stamp yet: wa
 buffer_span: 1.0          # s of stamps kept per stream (1 kHz kinematics: ~1000 samples)
 max_stamp_lead_ms: 500.0  # a sample stamped further ahead of its arrival time is a clock jump: never used, counted
 queue_size: 16            # matched packets waiting for the writers; when full the oldest is dropped (counted)
-writer_threads: 4         # PNG/JSON writer threads
+writer_threads: 2         # PNG/JSON writer threads: one per core (4 on 2 cores wrote 25 packets/s where 2 wrote 30: more threads only contend for the caches)
 png_encoder: fast         # fast (surgsync's own, default: 8 ms per 1080p frame) | libdeflate (30 ms) | opencv (cv::imencode, ~130 ms)
 png_effort: 2             # fast encoder: 2 best filter per row (ratio ~3.3) | 1 Up filter (~2.9, 1.5x faster) | 0 stored (ratio 1, 4x faster)
 adaptive_png_effort: true # fast encoder: while the writer queue is over half full, lower the effort one step (counted in the report); raise it back once it drains
+min_png_effort: 1         # adaptive effort never goes below this: stored PNGs (0) triple the bytes, and the kernel's copying and writeback of them cost more CPU than the encoding they save
+jpeg_decode: accurate     # compressed cameras, decoded once per written frame: accurate (libjpeg defaults: the pixels cv2.imdecode gives, 6.5 ms per 1080p frame) | fast (fast integer DCT, chroma replicated: 5.3 ms, but ~15x the mean error against the camera image)
 png_compression: 1        # libdeflate / opencv only: zlib level 0 (stored) .. 9 (smallest, slowest)
 dataset: online           # clips go to <data_root>/<dataset>/<n>/; must start with "online"
 hdf5: false               # also write <clip>/clip.h5 with the same content (after the clip is finished)

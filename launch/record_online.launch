@@ -10,7 +10,7 @@
   <arg name="side_camera" default="" doc="true: record the side camera too"/>
   <arg name="image_transport" default="raw" doc="raw (sensor_msgs/Image on image_raw) or compressed (JPEG CompressedImage on image_raw/compressed), every camera; with sim:=true camera_sim publishes that way"/>
   <arg name="tolerance_ms" default="" doc="matching tolerance of the required streams (default 10)"/>
-  <arg name="writer_threads" default="" doc="PNG/JSON writer threads (default 4)"/>
+  <arg name="writer_threads" default="" doc="PNG/JSON writer threads (default 2, one per core)"/>
   <arg name="png_compression" default="" doc="0..9 (default 1)"/>
   <arg name="data_root" default="" doc="clips go to DATA_ROOT/online/N/ (default ~/surgsync_data)"/>
   <arg name="hdf5" default="" doc="true: also write CLIP/clip.h5 with the same content"/>

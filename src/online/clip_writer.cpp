@@ -48,8 +48,11 @@ std::vector<FrameFolder> frameFolders(const std::vector<StreamSpec>& streams) {
   return folders;
 }
 
-ClipWriter::ClipWriter(std::vector<StreamSpec> streams)
-    : streams_(std::move(streams)), folders_(frameFolders(streams_)), arms_(armsOf(streams_)) {}
+ClipWriter::ClipWriter(std::vector<StreamSpec> streams, recorder::JpegDecodeMethod jpeg_decode)
+    : streams_(std::move(streams)),
+      jpeg_decode_(jpeg_decode),
+      folders_(frameFolders(streams_)),
+      arms_(armsOf(streams_)) {}
 
 bool ClipWriter::open(const std::string& data_root, const std::string& dataset,
                       std::string* error) {
@@ -75,7 +78,11 @@ std::string ClipWriter::framePath(const FrameFolder& folder, uint64_t index) con
 bool ClipWriter::writeFrame(const Packet& packet, PngEncoder* encoder, NonFiniteCounter* non_finite,
                             uint64_t* bytes, std::string* error) {
   *bytes = 0;
-  std::vector<uint8_t> png;
+  // One decoded image and one PNG buffer per writer thread, reused: a fresh 6 MB allocation per
+  // 1080p image is a fresh mapping, and its page faults cost about as much as the decode.
+  thread_local cv::Mat decoded;
+  thread_local recorder::ByteBuffer png;
+  thread_local recorder::WrittenFiles written_pngs;
   for (const StreamSpec& spec : streams_) {
     if (!spec.camera_row) continue;
     const auto& sample = packet.samples.at(spec.index);
@@ -86,14 +93,20 @@ bool ClipWriter::writeFrame(const Packet& packet, PngEncoder* encoder, NonFinite
     }
     // A compressed camera's frame is decoded here, on the writer thread, just before its PNG:
     // frames that are never written are never decoded.
-    cv::Mat bgr;
-    if (!recorder::decodeToBgr(*frame, &bgr, error)) {
+    // Decoded straight to RGB, the PNG's own order: the encoder then swaps no channels.
+    const bool compressed = frame->isCompressed();
+    if (compressed && !recorder::decodeToRgb(*frame, &decoded, error, jpeg_decode_)) {
       *error = spec.id + " image of packet " + std::to_string(packet.seq) + ": " + *error;
       return false;
     }
-    if (!encoder->encode(bgr, &png, error)) return false;
+    const cv::Mat& pixels = compressed ? decoded : frame->bgr;
+    if (!encoder->encode(pixels, &png, error, compressed)) {
+      *error = spec.id + " image of packet " + std::to_string(packet.seq) + ": " + *error;
+      return false;
+    }
     const FrameFolder folder{spec.camera_row->online_image_dir, ".png"};
-    if (!recorder::writeFileAtomic(framePath(folder, packet.seq), png.data(), png.size(), error)) {
+    if (!recorder::writeFileAtomic(framePath(folder, packet.seq), png.data(), png.size(), error,
+                                   &written_pngs)) {
       return false;
     }
     *bytes += png.size();

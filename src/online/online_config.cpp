@@ -4,6 +4,7 @@
 #include <string>
 
 #include "surgsync/online/png_encoder.h"
+#include "surgsync/recorder/jpeg.h"
 
 namespace surgsync {
 namespace online {
@@ -53,6 +54,13 @@ std::string validateOnlineConfig(const OnlineRecorderConfig& c) {
   if (c.png_effort < 0 || c.png_effort > 2) {
     return "~png_effort must be in 0..2 (0: stored, 1: fast, 2: best; the fast encoder)";
   }
+  if (c.min_png_effort < 0 || c.min_png_effort > c.png_effort) {
+    return "~min_png_effort must be in 0..png_effort (" + std::to_string(c.png_effort) + ")";
+  }
+  recorder::JpegDecodeMethod jpeg_decode;
+  if (!recorder::parseJpegDecodeMethod(c.jpeg_decode, &jpeg_decode)) {
+    return "~jpeg_decode '" + c.jpeg_decode + "' is not one of fast | accurate";
+  }
   if (c.dataset.rfind("online", 0) != 0 || c.dataset.find('/') != std::string::npos) {
     return "~dataset '" + c.dataset + "' must be a folder name starting with 'online'";
   }
@@ -76,6 +84,8 @@ bool readOnlineConfig(const ros::NodeHandle& nh, OnlineRecorderConfig* config,
   nh.param<std::string>("png_encoder", c.png_encoder, c.png_encoder);
   nh.param<int>("png_effort", c.png_effort, c.png_effort);
   nh.param<bool>("adaptive_png_effort", c.adaptive_png_effort, c.adaptive_png_effort);
+  nh.param<int>("min_png_effort", c.min_png_effort, c.min_png_effort);
+  nh.param<std::string>("jpeg_decode", c.jpeg_decode, c.jpeg_decode);
   nh.param<std::string>("dataset", c.dataset, c.dataset);
   nh.param<bool>("hdf5", c.hdf5, c.hdf5);
   nh.param<bool>("write", c.write, c.write);

@@ -93,8 +93,8 @@ bool OnlineRecorder::configure() {
   PngBackend backend = PngBackend::kFast;
   parsePngBackend(config_.png_encoder, &backend);
   if (backend == PngBackend::kFast) {
-    png_effort_ = std::make_unique<PngEffortControl>(config_.png_effort, config_.adaptive_png_effort,
-                                                     queue_->capacity());
+    png_effort_ = std::make_unique<PngEffortControl>(config_.png_effort, config_.min_png_effort,
+                                                     config_.adaptive_png_effort, queue_->capacity());
   }
   // Write the effective defaults back so `rosparam get` shows what is used.
   private_nh_.setParam("tolerance_ms", config_.tolerance_ms);
@@ -108,7 +108,9 @@ bool OnlineRecorder::configure() {
 
 // The clip folder with what is known at start (meta data, hand-eye files).
 bool OnlineRecorder::createClip(std::string* error) {
-  clip_ = std::make_unique<ClipWriter>(streams_);
+  recorder::JpegDecodeMethod jpeg_decode = recorder::JpegDecodeMethod::kAccurate;
+  recorder::parseJpegDecodeMethod(config_.jpeg_decode, &jpeg_decode);  // validated at start
+  clip_ = std::make_unique<ClipWriter>(streams_, jpeg_decode);
   if (!clip_->open(config_.common.data_root, config_.dataset, error)) {
     return false;
   }

@@ -4,9 +4,11 @@
 
 #include "surgsync/png/fast_png.h"
 
+#include <algorithm>
 #include <cstring>
 
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 namespace surgsync {
 namespace online {
@@ -55,20 +57,32 @@ PngEncoder::~PngEncoder() {
   if (compressor_) libdeflate_free_compressor(compressor_);
 }
 
-bool PngEncoder::encode(const cv::Mat& bgr, std::vector<uint8_t>* out, std::string* error) {
-  if (bgr.type() != CV_8UC3 || bgr.empty()) {
+bool PngEncoder::encode(const cv::Mat& image, recorder::ByteBuffer* out, std::string* error,
+                        bool rgb_order) {
+  if (image.type() != CV_8UC3 || image.empty()) {
     *error = "PNG encoder needs a non-empty 8-bit 3-channel image";
     return false;
   }
   if (backend_ == PngBackend::kFast) {
-    return fast_->encodeBgr(bgr.data, bgr.cols, bgr.rows, bgr.step[0], level_, out, error);
+    uint8_t* dst = out->reserve(png::maxEncodedSize(image.cols, image.rows));
+    size_t size = 0;
+    const bool ok =
+        rgb_order ? fast_->encodeRgbTo(image.data, image.cols, image.rows, image.step[0], level_, dst, &size, error)
+                  : fast_->encodeBgrTo(image.data, image.cols, image.rows, image.step[0], level_, dst, &size, error);
+    if (!ok) return false;
+    out->setSize(size);
+    return true;
   }
-  if (backend_ == PngBackend::kLibdeflate) return encodeLibdeflate(bgr, out, error);
-  const std::vector<int> params = {cv::IMWRITE_PNG_COMPRESSION, level_};
-  if (!cv::imencode(".png", bgr, *out, params)) {
+  if (rgb_order) cv::cvtColor(image, bgr_, cv::COLOR_RGB2BGR);
+  const cv::Mat& bgr = rgb_order ? bgr_ : image;
+  if (backend_ == PngBackend::kLibdeflate) {
+    if (!encodeLibdeflate(bgr, &encoded_, error)) return false;
+  } else if (!cv::imencode(".png", bgr, encoded_, {cv::IMWRITE_PNG_COMPRESSION, level_})) {
     *error = "cv::imencode failed";
     return false;
   }
+  std::copy(encoded_.begin(), encoded_.end(), out->reserve(encoded_.size()));
+  out->setSize(encoded_.size());
   return true;
 }
 

@@ -122,8 +122,19 @@ bool FastPngEncoder::encodeBgr(const uint8_t* bgr, int width, int height, size_t
 
 bool FastPngEncoder::encodeBgrTo(const uint8_t* bgr, int width, int height, size_t stride_bytes,
                                  int effort, uint8_t* dst, size_t* size, std::string* error) {
+  return encodeTo(bgr, false, width, height, stride_bytes, effort, dst, size, error);
+}
+
+bool FastPngEncoder::encodeRgbTo(const uint8_t* rgb, int width, int height, size_t stride_bytes,
+                                 int effort, uint8_t* dst, size_t* size, std::string* error) {
+  return encodeTo(rgb, true, width, height, stride_bytes, effort, dst, size, error);
+}
+
+bool FastPngEncoder::encodeTo(const uint8_t* pixels, bool rgb_order, int width, int height,
+                              size_t stride_bytes, int effort, uint8_t* dst, size_t* size,
+                              std::string* error) {
   if (!dst || !size) return fail(error, "PNG encoder: null destination or size");
-  if (!checkArguments(bgr, width, height, stride_bytes, effort, error)) return false;
+  if (!checkArguments(pixels, width, height, stride_bytes, effort, error)) return false;
   const size_t n = 3 * static_cast<size_t>(width);  // pixel bytes per row
   const FilterKernels& kernels =
       use_simd_ ? *detail::avx2FilterKernels() : detail::scalarFilterKernels();
@@ -166,16 +177,29 @@ bool FastPngEncoder::encodeBgrTo(const uint8_t* bgr, int width, int height, size
     const size_t rows = std::min(band_rows, image_rows - band_start);
     for (size_t r = 0; r < rows; ++r) {
       const size_t y = band_start + r;
-      const uint8_t* src = bgr + y * stride_bytes;
+      const uint8_t* src = pixels + y * stride_bytes;
       uint8_t* slot = band_.data() + r * row_bytes;
       if (effort == kEffortStored) {
         slot[0] = detail::kFilterNone;
-        kernels.bgr_to_rgb(src, slot + 1, n);
+        if (rgb_order) {
+          std::memcpy(slot + 1, src, n);
+        } else {
+          kernels.bgr_to_rgb(src, slot + 1, n);
+        }
+        continue;
+      }
+      if (rgb_order && effort == kEffortFast) {  // the rows as they are; above row 0: zeros
+        slot[0] = detail::kFilterUp;
+        kernels.filter_up(src, y == 0 ? lines[1] : src - stride_bytes, slot + 1, n);
         continue;
       }
       uint8_t* cur = lines[y & 1];
       const uint8_t* up = lines[(y + 1) & 1];
-      kernels.bgr_to_rgb(src, cur, n);
+      if (rgb_order) {
+        std::memcpy(cur, src, n);  // effort 2's filters read the zero padding around the row
+      } else {
+        kernels.bgr_to_rgb(src, cur, n);
+      }
       if (effort == kEffortFast) {
         slot[0] = detail::kFilterUp;
         kernels.filter_up(cur, up, slot + 1, n);

@@ -17,7 +17,26 @@ bool writeFileAtomic(const std::string& path, const std::string& content, std::s
   return writeFileAtomic(path, content.data(), content.size(), error);
 }
 
-bool writeFileAtomic(const std::string& path, const void* data, size_t size, std::string* error) {
+WrittenFiles::~WrittenFiles() {
+  for (int fd : pending_) drop(fd);
+}
+
+void WrittenFiles::add(int fd) {
+  ::sync_file_range(fd, 0, 0, SYNC_FILE_RANGE_WRITE);  // start writeback, do not wait
+  pending_.push_back(fd);
+  while (pending_.size() > lag_) {
+    drop(pending_.front());
+    pending_.pop_front();
+  }
+}
+
+void WrittenFiles::drop(int fd) {
+  ::posix_fadvise(fd, 0, 0, POSIX_FADV_DONTNEED);  // clean pages go; dirty ones simply stay
+  ::close(fd);
+}
+
+bool writeFileAtomic(const std::string& path, const void* data, size_t size, std::string* error,
+                     WrittenFiles* written) {
   // Hidden ".<name>.tmp" beside the target: readers and the clip validator skip (and flag) it.
   const fs::path target(path);
   const std::string tmp =
@@ -41,6 +60,11 @@ bool writeFileAtomic(const std::string& path, const void* data, size_t size, std
     }
     next += n;
     left -= static_cast<size_t>(n);
+  }
+  // A copy of the descriptor outlives the checked close, for WrittenFiles' later drop.
+  if (written && write_errno == 0) {
+    const int kept = ::dup(fd);
+    if (kept >= 0) written->add(kept);
   }
   if (::close(fd) != 0 && write_errno == 0) write_errno = errno;
   if (write_errno != 0) {

@@ -1,6 +1,9 @@
 #include "surgsync/recorder/jpeg.h"
 
-#include <opencv2/imgcodecs.hpp>
+#include <csetjmp>
+#include <cstdio>  // jpeglib.h needs FILE
+
+#include <jpeglib.h>
 
 namespace surgsync {
 namespace recorder {
@@ -75,7 +78,99 @@ size_t jpegLengthToEndOfImage(const uint8_t* data, size_t size) {
   return 0;
 }
 
-bool decodeToBgr(const ImageFrame& frame, cv::Mat* bgr, std::string* error) {
+bool parseJpegDecodeMethod(const std::string& name, JpegDecodeMethod* method) {
+  if (name == "accurate") {
+    *method = JpegDecodeMethod::kAccurate;
+  } else if (name == "fast") {
+    *method = JpegDecodeMethod::kFast;
+  } else {
+    return false;
+  }
+  return true;
+}
+
+namespace {
+
+// libjpeg reports a fatal error through error_exit, which must not return: jump back to the
+// decode call (no C++ object with a destructor lives between setjmp and the jump).
+struct JpegErrorManager {
+  jpeg_error_mgr base;
+  std::jmp_buf jump;
+  char message[JMSG_LENGTH_MAX];
+};
+
+void jumpOnError(j_common_ptr info) {
+  auto* manager = reinterpret_cast<JpegErrorManager*>(info->err);
+  (*info->err->format_message)(info, manager->message);
+  std::longjmp(manager->jump, 1);
+}
+
+void ignoreMessage(j_common_ptr) {}  // warnings (e.g. extraneous bytes) do not stop a decode
+
+// Returns nullptr on success, else libjpeg's message (in manager->message). `out` is created as
+// `width`x`height` BGR before the first scanline.
+const char* decodeInto(const uint8_t* data, size_t size, JpegDecodeMethod method, bool rgb_order,
+                       cv::Mat* out, JpegErrorManager* manager) {
+  jpeg_decompress_struct info;
+  info.err = jpeg_std_error(&manager->base);
+  manager->base.error_exit = jumpOnError;
+  manager->base.output_message = ignoreMessage;
+  if (setjmp(manager->jump)) {
+    jpeg_destroy_decompress(&info);
+    return manager->message;
+  }
+  jpeg_create_decompress(&info);
+  jpeg_mem_src(&info, data, static_cast<unsigned long>(size));
+  jpeg_read_header(&info, TRUE);
+  // libjpeg-turbo writes the channel order itself: no conversion pass.
+  info.out_color_space = rgb_order ? JCS_EXT_RGB : JCS_EXT_BGR;
+  if (method == JpegDecodeMethod::kFast) {
+    info.dct_method = JDCT_IFAST;
+    info.do_fancy_upsampling = FALSE;
+  }
+  jpeg_start_decompress(&info);
+  out->create(static_cast<int>(info.output_height), static_cast<int>(info.output_width), CV_8UC3);
+  while (info.output_scanline < info.output_height) {
+    JSAMPROW rows[16];
+    const JDIMENSION first = info.output_scanline;
+    JDIMENSION count = 0;
+    for (; count < 16 && first + count < info.output_height; ++count) rows[count] = out->ptr(first + count);
+    jpeg_read_scanlines(&info, rows, count);
+  }
+  jpeg_finish_decompress(&info);
+  jpeg_destroy_decompress(&info);
+  return nullptr;
+}
+
+}  // namespace
+
+namespace {
+
+bool decodeCompressed(const ImageFrame& frame, JpegDecodeMethod method, bool rgb_order, cv::Mat* out,
+                      std::string* error) {
+  // Reuse out's buffer only when it owns it alone (never write into a message's pixels).
+  if (out->u == nullptr || out->u->refcount != 1) out->release();
+  JpegErrorManager manager;
+  if (const char* reason = decodeInto(frame.jpeg_data, frame.jpeg_size, method, rgb_order, out, &manager)) {
+    *error = "JPEG decoding failed (" + std::to_string(frame.jpeg_size) + " bytes): " + reason;
+    out->release();
+    return false;
+  }
+  if (out->channels() != 3 || out->empty()) {
+    *error = "JPEG decoding failed (" + std::to_string(frame.jpeg_size) + " bytes)";
+    return false;
+  }
+  if (frame.width > 0 && (out->cols != frame.width || out->rows != frame.height)) {
+    *error = "JPEG decodes to " + std::to_string(out->cols) + "x" + std::to_string(out->rows) +
+             " but its header says " + std::to_string(frame.width) + "x" + std::to_string(frame.height);
+    return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+bool decodeToBgr(const ImageFrame& frame, cv::Mat* bgr, std::string* error, JpegDecodeMethod method) {
   if (!frame.isCompressed()) {
     if (frame.bgr.empty() || frame.bgr.type() != CV_8UC3) {
       *error = "frame has no BGR pixels and no JPEG data";
@@ -84,27 +179,15 @@ bool decodeToBgr(const ImageFrame& frame, cv::Mat* bgr, std::string* error) {
     *bgr = frame.bgr;
     return true;
   }
-  // imdecode reads the bytes in place (the Mat header does not copy them).
-  const cv::Mat encoded(1, static_cast<int>(frame.jpeg_size), CV_8UC1,
-                        const_cast<uint8_t*>(frame.jpeg_data));
-  cv::Mat decoded;
-  try {
-    decoded = cv::imdecode(encoded, cv::IMREAD_COLOR);
-  } catch (const cv::Exception& err) {
-    *error = std::string("JPEG decoding failed: ") + err.what();
+  return decodeCompressed(frame, method, false, bgr, error);
+}
+
+bool decodeToRgb(const ImageFrame& frame, cv::Mat* rgb, std::string* error, JpegDecodeMethod method) {
+  if (!frame.isCompressed()) {
+    *error = "decodeToRgb needs a compressed frame";
     return false;
   }
-  if (decoded.empty()) {
-    *error = "JPEG decoding failed (" + std::to_string(frame.jpeg_size) + " bytes)";
-    return false;
-  }
-  if (frame.width > 0 && (decoded.cols != frame.width || decoded.rows != frame.height)) {
-    *error = "JPEG decodes to " + std::to_string(decoded.cols) + "x" + std::to_string(decoded.rows) +
-             " but its header says " + std::to_string(frame.width) + "x" + std::to_string(frame.height);
-    return false;
-  }
-  *bgr = decoded;
-  return true;
+  return decodeCompressed(frame, method, true, rgb, error);
 }
 
 }  // namespace recorder

@@ -151,6 +151,29 @@ TEST(FastPng, StridedRoiRoundTrips) {
   }
 }
 
+TEST(FastPng, RgbInputWritesTheBytesOfTheSameImageInBgr) {
+  const cv::Mat big = makeImage(Pattern::kScene, 800, 300);
+  for (const cv::Mat& bgr : {makeImage(Pattern::kNoise, 643, 97), makeImage(Pattern::kScene, 1, 1),
+                             big(cv::Rect(13, 7, 517, 211))}) {  // the last strided
+    cv::Mat rgb_big(bgr.rows + 2, bgr.cols + 5, CV_8UC3, cv::Scalar(255, 255, 255));
+    cv::Mat rgb = rgb_big(cv::Rect(3, 1, bgr.cols, bgr.rows));  // strided: rows read in place
+    cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
+    FastPngEncoder encoder;
+    for (int effort = kEffortStored; effort <= kEffortBest; ++effort) {
+      SCOPED_TRACE(std::to_string(bgr.cols) + "x" + std::to_string(bgr.rows) + " effort " +
+                   std::to_string(effort));
+      std::vector<uint8_t> png(maxEncodedSize(rgb.cols, rgb.rows));
+      size_t size = 0;
+      std::string error;
+      ASSERT_TRUE(encoder.encodeRgbTo(rgb.data, rgb.cols, rgb.rows, rgb.step[0], effort, png.data(),
+                                      &size, &error))
+          << error;
+      png.resize(size);
+      EXPECT_EQ(png, encode(bgr, effort));
+    }
+  }
+}
+
 TEST(FastPng, ReusedEncoderHandlesChangingSizes) {
   FastPngEncoder encoder;
   for (const cv::Size& size : std::vector<cv::Size>{{300, 200}, {7, 3}, {1920, 40}, {3, 500}}) {

@@ -102,22 +102,27 @@ struct TempDir {
 
 }  // namespace
 
-TEST(PngEncoder, LibdeflateRoundTripsExactlyInBgrOrder) {
+TEST(PngEncoder, EveryBackendRoundTripsExactlyInBgrOrder) {
   const cv::Mat image = testImage(3);
-  for (int level : {0, 1, 6}) {
-    PngEncoder encoder(PngBackend::kLibdeflate, level);
-    std::vector<uint8_t> png;
+  const std::vector<std::pair<PngBackend, int>> settings = {
+      {PngBackend::kLibdeflate, 0}, {PngBackend::kLibdeflate, 1}, {PngBackend::kLibdeflate, 6},
+      {PngBackend::kFast, 0},       {PngBackend::kFast, 1},       {PngBackend::kFast, 2},
+      {PngBackend::kOpenCv, 1}};
+  ByteBuffer png;  // reused, as a writer thread does
+  for (const auto& [backend, level] : settings) {
+    PngEncoder encoder(backend, level);
     std::string error;
     ASSERT_TRUE(encoder.encode(image, &png, &error)) << error;
-    const cv::Mat decoded = cv::imdecode(png, cv::IMREAD_UNCHANGED);
+    const cv::Mat encoded(1, static_cast<int>(png.size()), CV_8UC1, png.data());
+    const cv::Mat decoded = cv::imdecode(encoded, cv::IMREAD_UNCHANGED);
     ASSERT_EQ(decoded.type(), CV_8UC3);
-    EXPECT_EQ(cv::norm(decoded, image, cv::NORM_INF), 0.0) << "level " << level;
+    EXPECT_EQ(cv::norm(decoded, image, cv::NORM_INF), 0.0) << static_cast<int>(backend) << " level " << level;
   }
 }
 
 TEST(PngEncoder, RejectsNonBgrImages) {
   PngEncoder encoder(PngBackend::kLibdeflate, 1);
-  std::vector<uint8_t> png;
+  ByteBuffer png;
   std::string error;
   EXPECT_FALSE(encoder.encode(cv::Mat(4, 4, CV_16UC1), &png, &error));
   EXPECT_FALSE(error.empty());

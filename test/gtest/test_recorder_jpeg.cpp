@@ -160,3 +160,94 @@ TEST(RawFrame, DecodeToBgrSharesThePixels) {
   EXPECT_FALSE(frame.isCompressed());
   EXPECT_EQ(frame.size(), cv::Size(8, 4));
 }
+
+TEST(CompressedFrame, FastDecodeIsCloseToTheAccurateOne) {
+  cv::Mat original(240, 320, CV_8UC3);
+  cv::randu(original, 0, 255);
+  cv::GaussianBlur(original, original, cv::Size(9, 9), 3.0);  // camera-like: mostly smooth
+  const auto msg = compressedMessage(jpegOf(original), "jpeg");
+  ImageFrame frame;
+  std::string error;
+  ASSERT_TRUE(fromCompressedImage(msg, 0, &frame, &error)) << error;
+  cv::Mat accurate, fast;
+  ASSERT_TRUE(decodeToBgr(frame, &accurate, &error, JpegDecodeMethod::kAccurate)) << error;
+  ASSERT_TRUE(decodeToBgr(frame, &fast, &error, JpegDecodeMethod::kFast)) << error;
+  ASSERT_EQ(fast.size(), accurate.size());
+  EXPECT_GT(cv::norm(fast, accurate, cv::NORM_INF), 0.0);  // really the other method
+  EXPECT_LT(cv::norm(fast, accurate, cv::NORM_L1) / (fast.total() * 3), 3.0);
+}
+
+TEST(CompressedFrame, ProgressiveAndGreyJpegsDecode) {
+  const cv::Mat original = testPattern(96, 64);
+  for (const auto method : {JpegDecodeMethod::kAccurate, JpegDecodeMethod::kFast}) {
+    ImageFrame frame;
+    std::string error;
+    ASSERT_TRUE(fromCompressedImage(compressedMessage(jpegOf(original, true), "jpeg"), 0, &frame, &error));
+    cv::Mat bgr;
+    ASSERT_TRUE(decodeToBgr(frame, &bgr, &error, method)) << error;
+    EXPECT_LT(cv::norm(bgr, original, cv::NORM_L1) / (bgr.total() * 3), 6.0);
+    cv::Mat grey;
+    cv::cvtColor(original, grey, cv::COLOR_BGR2GRAY);
+    ASSERT_TRUE(fromCompressedImage(compressedMessage(jpegOf(grey), "jpeg"), 0, &frame, &error));
+    ASSERT_TRUE(decodeToBgr(frame, &bgr, &error, method)) << error;
+    ASSERT_EQ(bgr.type(), CV_8UC3);
+    std::vector<cv::Mat> channels;
+    cv::split(bgr, channels);
+    EXPECT_EQ(cv::norm(channels[0], channels[2], cv::NORM_INF), 0.0);
+  }
+}
+
+TEST(CompressedFrame, CorruptJpegIsAnErrorNotACrash) {
+  std::vector<uint8_t> jpeg = jpegOf(testPattern(64, 48));
+  ImageFrame frame;
+  std::string error;
+  ASSERT_TRUE(fromCompressedImage(compressedMessage(jpeg, "jpeg"), 0, &frame, &error)) << error;
+  // Huffman tables and quantization tables gone: the header parses, the decoder cannot go on.
+  std::vector<uint8_t> broken(jpeg.begin(), jpeg.begin() + 2);
+  broken.insert(broken.end(), jpeg.end() - 40, jpeg.end());
+  frame.jpeg_data = broken.data();
+  frame.jpeg_size = broken.size();
+  frame.width = 0;
+  cv::Mat bgr;
+  EXPECT_FALSE(decodeToBgr(frame, &bgr, &error));
+  EXPECT_NE(error.find("JPEG decoding failed"), std::string::npos) << error;
+}
+
+TEST(CompressedFrame, ReusesItsOwnBufferButNeverAnotherFramesPixels) {
+  const auto msg = compressedMessage(jpegOf(testPattern(64, 48)), "jpeg");
+  ImageFrame compressed;
+  std::string error;
+  ASSERT_TRUE(fromCompressedImage(msg, 0, &compressed, &error)) << error;
+  cv::Mat reused;
+  ASSERT_TRUE(decodeToBgr(compressed, &reused, &error)) << error;
+  const uint8_t* buffer = reused.data;
+  ASSERT_TRUE(decodeToBgr(compressed, &reused, &error)) << error;
+  EXPECT_EQ(reused.data, buffer);  // the writer thread's buffer, no new allocation
+
+  ImageFrame raw;
+  raw.bgr = cv::Mat(48, 64, CV_8UC3, cv::Scalar(1, 2, 3));
+  const cv::Mat untouched = raw.bgr.clone();
+  cv::Mat shared;
+  ASSERT_TRUE(decodeToBgr(raw, &shared, &error)) << error;  // shares raw's pixels
+  ASSERT_TRUE(decodeToBgr(compressed, &shared, &error)) << error;
+  EXPECT_NE(shared.data, raw.bgr.data);
+  EXPECT_EQ(cv::norm(raw.bgr, untouched, cv::NORM_INF), 0.0);
+}
+
+TEST(CompressedFrame, DecodeToRgbIsTheBgrDecodeWithChannelsSwapped) {
+  const auto msg = compressedMessage(jpegOf(testPattern(64, 48)), "jpeg");
+  ImageFrame frame;
+  std::string error;
+  ASSERT_TRUE(fromCompressedImage(msg, 0, &frame, &error)) << error;
+  for (const auto method : {JpegDecodeMethod::kAccurate, JpegDecodeMethod::kFast}) {
+    cv::Mat bgr, rgb, swapped;
+    ASSERT_TRUE(decodeToBgr(frame, &bgr, &error, method)) << error;
+    ASSERT_TRUE(decodeToRgb(frame, &rgb, &error, method)) << error;
+    cv::cvtColor(bgr, swapped, cv::COLOR_BGR2RGB);
+    EXPECT_EQ(cv::norm(rgb, swapped, cv::NORM_INF), 0.0);
+  }
+  ImageFrame raw;
+  raw.bgr = testPattern(8, 4);
+  cv::Mat rgb;
+  EXPECT_FALSE(decodeToRgb(raw, &rgb, &error));
+}

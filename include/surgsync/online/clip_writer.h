@@ -17,6 +17,7 @@
 #include "surgsync/online/clip_frame.h"
 #include "surgsync/online/packet.h"
 #include "surgsync/online/png_encoder.h"
+#include "surgsync/recorder/jpeg.h"
 #include "surgsync/recorder/stream_table.h"
 
 namespace surgsync {
@@ -32,7 +33,9 @@ std::vector<FrameFolder> frameFolders(const std::vector<recorder::StreamSpec>& s
 
 class ClipWriter {
  public:
-  explicit ClipWriter(std::vector<recorder::StreamSpec> streams);
+  // jpeg_decode: how compressed cameras' frames are decoded before their PNG (~jpeg_decode).
+  explicit ClipWriter(std::vector<recorder::StreamSpec> streams,
+                      recorder::JpegDecodeMethod jpeg_decode = recorder::JpegDecodeMethod::kAccurate);
 
   // Creates the next free <data_root>/<dataset>/<n>/ with every folder and the marker.
   bool open(const std::string& data_root, const std::string& dataset, std::string* error);
@@ -61,6 +64,7 @@ class ClipWriter {
   std::string framePath(const FrameFolder& folder, uint64_t index) const;
 
   std::vector<recorder::StreamSpec> streams_;
+  recorder::JpegDecodeMethod jpeg_decode_;
   std::vector<FrameFolder> folders_;
   std::vector<std::string> arms_;
   std::string clip_dir_;

@@ -20,10 +20,12 @@ struct OnlineRecorderConfig {
   double buffer_span_s = 1.0;          // per-stream buffer bound, in stamp time
   double max_stamp_lead_ms = 500.0;    // a stamp further ahead of its arrival is a clock jump
   int queue_size = 16;                 // packets waiting for the writers (1080p stereo: ~12 MB each)
-  int writer_threads = 4;
+  int writer_threads = 2;
   std::string png_encoder = "fast";    // fast | libdeflate | opencv
   int png_effort = 2;                  // fast encoder: 0 (stored) .. 2 (best filter per row)
   bool adaptive_png_effort = true;     // fast encoder: lower the effort while the queue fills
+  int min_png_effort = 1;              // adaptive: never below (0 stored costs more kernel CPU)
+  std::string jpeg_decode = "accurate";  // compressed cameras: accurate | fast (recorder/jpeg.h)
   int png_compression = 1;             // libdeflate / opencv: zlib level 0 (stored) .. 9
   std::string dataset = "online";      // clip folder under data_root; must start with "online"
   bool hdf5 = false;                   // also write <clip>/clip.h5 (hdf5_export.h) at the end

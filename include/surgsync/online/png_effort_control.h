@@ -2,7 +2,7 @@
 // fall behind, cheaper PNGs (larger files) keep every packet instead of dropping the oldest; once
 // the queue drains, the effort goes back up. No ROS; shared by all writer threads.
 //
-//   queue over half full   -> one step lower (down to 0, stored)
+//   queue over half full   -> one step lower (down to min_effort; 0 is stored)
 //   queue under an eighth  -> one step higher (up to the configured effort)
 //   at most one change per kHoldPackets decisions, so that one burst does not swing it
 #pragma once
@@ -26,8 +26,8 @@ class PngEffortControl {
     std::array<uint64_t, kMaxEffort + 1> written_at_effort{};  // packets written at each effort
   };
 
-  // adaptive false: always `max_effort`.
-  PngEffortControl(int max_effort, bool adaptive, size_t queue_capacity);
+  // adaptive false: always `max_effort`. adaptive: between min_effort and max_effort.
+  PngEffortControl(int max_effort, int min_effort, bool adaptive, size_t queue_capacity);
 
   // The effort for the packet about to be encoded, with `queued` packets still waiting.
   int effortFor(size_t queued);
@@ -37,6 +37,7 @@ class PngEffortControl {
 
  private:
   const int max_effort_;
+  const int min_effort_;
   const bool adaptive_;
   const size_t capacity_;
   mutable std::mutex mutex_;

@@ -12,6 +12,8 @@
 
 #include <opencv2/core.hpp>
 
+#include "surgsync/recorder/byte_buffer.h"
+
 struct libdeflate_compressor;
 namespace surgsync {
 namespace png {
@@ -36,8 +38,10 @@ class PngEncoder {
   PngEncoder(const PngEncoder&) = delete;
   PngEncoder& operator=(const PngEncoder&) = delete;
 
-  // Encodes a CV_8UC3 BGR image into `out`. Returns false with a reason.
-  bool encode(const cv::Mat& bgr, std::vector<uint8_t>* out, std::string* error);
+  // Encodes a CV_8UC3 BGR image (rgb_order: RGB, e.g. a JPEG decoded with decodeToRgb) into `out`
+  // (the fast backend straight into it, no copy: 1080p PNGs are MBs). Returns false with a reason.
+  bool encode(const cv::Mat& image, recorder::ByteBuffer* out, std::string* error,
+              bool rgb_order = false);
   // The fast backend's effort for the next frames (a writer that falls behind lowers it).
   void setLevel(int level) { level_ = level; }
   int level() const { return level_; }
@@ -52,6 +56,8 @@ class PngEncoder {
   std::unique_ptr<png::FastPngEncoder> fast_;
   std::vector<uint8_t> filtered_;  // reused scanline buffer
   std::vector<uint8_t> deflated_;
+  std::vector<uint8_t> encoded_;   // libdeflate / opencv output before it is copied to `out`
+  cv::Mat bgr_;                    // libdeflate / opencv: an RGB image swapped back
 };
 
 }  // namespace online

@@ -58,10 +58,18 @@ class FastPngEncoder {
   bool encodeBgrTo(const uint8_t* bgr, int width, int height, size_t stride_bytes, int effort,
                    uint8_t* dst, size_t* size, std::string* error);
 
+  // encodeBgrTo for pixels already in RGB order (a JPEG decoded straight to RGB): no channel
+  // swap, and at effort 1 the Up filter reads the image rows in place (no copy of each row).
+  bool encodeRgbTo(const uint8_t* rgb, int width, int height, size_t stride_bytes, int effort,
+                   uint8_t* dst, size_t* size, std::string* error);
+
   // True when this encoder runs the AVX2 kernels.
   bool usesSimd() const { return use_simd_; }
 
  private:
+  bool encodeTo(const uint8_t* pixels, bool rgb_order, int width, int height, size_t stride_bytes,
+                int effort, uint8_t* dst, size_t* size, std::string* error);
+
   bool use_simd_;
   std::vector<uint8_t> rows_;     // two RGB scanlines (current, previous) with zero padding
   std::vector<uint8_t> filtered_; // four candidate filtered scanlines (effort 2)

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cstddef>
+#include <deque>
 #include <string>
 
 namespace surgsync {
@@ -12,7 +13,30 @@ namespace recorder {
 // No fsync (it would dominate the cost per frame): the rename makes a crash leave either
 // nothing or the whole file, not a partial one. A failed write removes its temp file.
 bool writeFileAtomic(const std::string& path, const std::string& content, std::string* error);
-bool writeFileAtomic(const std::string& path, const void* data, size_t size, std::string* error);
+
+// Frames a recorder writes are never read back by it: keeping them in the page cache only takes
+// fresh pages for every file. WrittenFiles starts each file's writeback at once and, `lag` files
+// later (by then on disk), drops its pages from the cache, so that the next files reuse them.
+// Measured on a 2-core VM (AMD EPYC 2.25 GHz), 2.3 MB PNGs: 1.8-2.8 ms of kernel CPU per file
+// written plainly, 0.7-1.1 ms so. One per writer thread.
+class WrittenFiles {
+ public:
+  explicit WrittenFiles(size_t lag = 8) : lag_(lag) {}
+  ~WrittenFiles();
+  WrittenFiles(const WrittenFiles&) = delete;
+  WrittenFiles& operator=(const WrittenFiles&) = delete;
+  // Takes a descriptor of a file just written (closes it in its turn).
+  void add(int fd);
+
+ private:
+  void drop(int fd);
+  size_t lag_;
+  std::deque<int> pending_;
+};
+
+// written: the file's pages leave the page cache a few files later (see WrittenFiles).
+bool writeFileAtomic(const std::string& path, const void* data, size_t size, std::string* error,
+                     WrittenFiles* written = nullptr);
 
 // Whether a write error message of this file is a full disk or quota (ENOSPC, EDQUOT): nothing
 // more can be written there.

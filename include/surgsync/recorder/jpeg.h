@@ -23,10 +23,27 @@ bool readJpegSize(const uint8_t* data, size_t size, int* width, int* height, std
 // none. Bytes after it are padding some grabbers append; the raw logger does not store them.
 size_t jpegLengthToEndOfImage(const uint8_t* data, size_t size);
 
+// How a compressed frame is decoded. kAccurate: libjpeg's defaults (integer DCT, smooth chroma
+// upsampling), the same pixels as cv::imdecode (6.5 ms per 1080p simulator frame on a 2.25 GHz
+// EPYC, cv::imdecode 9.1 ms). kFast: the fast integer DCT and chroma replicated: 5.3 ms, but a mean
+// error against the camera's image of 0.95 levels instead of 0.06 on the same frame.
+enum class JpegDecodeMethod { kAccurate, kFast };
+
+// "accurate" | "fast"; false for any other name.
+bool parseJpegDecodeMethod(const std::string& name, JpegDecodeMethod* method);
+
 // The frame as 8-bit BGR: a raw frame's own pixels (shared, no copy), a compressed frame's JPEG
-// decoded (cv::imdecode, IMREAD_COLOR: a grey JPEG gives three equal channels). Returns false with
-// a reason when the JPEG does not decode or decodes to another size than its header says.
-bool decodeToBgr(const ImageFrame& frame, cv::Mat* bgr, std::string* error);
+// decoded with libjpeg(-turbo) straight to BGR (a grey JPEG gives three equal channels) into bgr's
+// own buffer when it already has that size and owns it alone (a writer thread reuses one Mat: a
+// fresh 6 MB allocation per frame costs page faults). Returns false with a reason when the JPEG does
+// not decode or decodes to another size than its header says.
+bool decodeToBgr(const ImageFrame& frame, cv::Mat* bgr, std::string* error,
+                 JpegDecodeMethod method = JpegDecodeMethod::kAccurate);
+
+// A compressed frame's JPEG decoded as decodeToBgr does, in RGB order (what a PNG stores: the PNG
+// writer then needs no channel swap). False for a raw frame.
+bool decodeToRgb(const ImageFrame& frame, cv::Mat* rgb, std::string* error,
+                 JpegDecodeMethod method = JpegDecodeMethod::kAccurate);
 
 }  // namespace recorder
 }  // namespace surgsync

@@ -18,6 +18,7 @@
 
 #include "surgsync/online/png_encoder.h"
 #include "surgsync/png/fast_png.h"
+#include "surgsync/recorder/jpeg.h"
 
 using surgsync::online::PngBackend;
 using surgsync::online::PngEncoder;
@@ -94,6 +95,25 @@ int main(int argc, char** argv) {
       return 1;
     }
     print(fast.usesSimd() ? "fast (avx2)" : "fast (scalar)", effort, ms, png.size(), raw_bytes);
+  }
+  // The online writer's JPEG decode of a compressed camera's frame (q90 of this frame, as
+  // camera_sim publishes): libjpeg-turbo straight to RGB into a reused buffer.
+  {
+    std::vector<uint8_t> jpeg;
+    cv::imencode(".jpg", image, jpeg, {cv::IMWRITE_JPEG_QUALITY, 90});
+    surgsync::recorder::ImageFrame frame;
+    frame.jpeg_data = jpeg.data();
+    frame.jpeg_size = jpeg.size();
+    cv::Mat rgb;
+    for (const auto& [name, method] : {std::make_pair("accurate", surgsync::recorder::JpegDecodeMethod::kAccurate),
+                                       std::make_pair("fast", surgsync::recorder::JpegDecodeMethod::kFast)}) {
+      if (!time(repeats, [&] { return surgsync::recorder::decodeToRgb(frame, &rgb, &error, method); }, &ms)) {
+        std::printf("JPEG decode failed: %s\n", error.c_str());
+        return 1;
+      }
+      std::printf("jpeg decode %-8s: %7.2f ms/frame  (the online writer's, q90 JPEG of %.2f MB)\n", name, ms,
+                  jpeg.size() / 1e6);
+    }
   }
   for (PngBackend backend : {PngBackend::kLibdeflate, PngBackend::kOpenCv}) {
     for (int level : {0, 1, 3, 6}) {

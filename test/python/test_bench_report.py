@@ -146,9 +146,11 @@ def test_online_rows_and_codec_text():
     assert row[1:4] == ["570", "300", "99.5 %"] and row[7] == "100 / 0 / 200" and row[8] == "280 / 570"
     assert row[9] == "1.50 / 12.00 / 30.00" and row[-1] == "15 ok, 0 wrong"
     text = report.codec_text({"png_ms_by_effort": {"2": 9.4, "0": 2.4}, "png_ratio_by_effort": {"2": 3.1, "0": 1.0},
-                              "jpeg_decode_ms": 9.5, "jpeg_encode_ms": 7.6}, {"png": True, "jpeg_as_published": True})
+                              "jpeg_decode_ms": 9.5, "jpeg_encode_ms": 7.6, "writer_jpeg_decode_ms": 6.3},
+                             {"png": True, "jpeg_as_published": True})
     assert "| PNG encode, fast encoder, effort 2 | 9.40 | ratio 3.10 |" in text
-    assert "| JPEG decode (cv2.imdecode) | 9.50 | JPEG as camera_sim published it |" in text
+    assert "| JPEG decode, online writer (libjpeg-turbo to RGB, accurate) | 6.30 |" in text
+    assert "| JPEG decode (cv2.imdecode, detached_match) | 9.50 | JPEG as camera_sim published it |" in text
     assert "failed" in report.codec_text(None, None)
 
 

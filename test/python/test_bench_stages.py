@@ -88,3 +88,15 @@ def test_offline_budget_scales_to_every_published_frame():
     assert budget["cores"] == pytest.approx(1.35) and budget["disk_mb_per_s"] == pytest.approx(60.0)
     compressed = stages.offline_budget(0.2, 150.0, 150.0, True, COSTS, 1.2)
     assert compressed["encode_cores"] == 0.0 and compressed["disk_mb_per_s"] is None
+
+
+def test_the_online_writers_own_jpeg_decode_is_parsed_and_used_for_the_online_stages():
+    text = ("fast (avx2)    2:    9.41 ms/frame   1.97 MB  ratio 3.15\n"
+            "jpeg decode accurate:    6.52 ms/frame  (the online writer's, q90 JPEG of 0.29 MB)\n"
+            "jpeg decode fast    :    5.31 ms/frame  (the online writer's, q90 JPEG of 0.29 MB)\n")
+    assert stages.parse_writer_jpeg_decode(text) == 6.52
+    assert stages.parse_writer_jpeg_decode("fast (avx2) 2: 9.41 ms/frame 1.97 MB ratio 3.15") is None
+    costs = CodecCosts({1: 5.0}, {1: 2.5}, jpeg_decode_ms=10.0, jpeg_encode_ms=7.0, writer_jpeg_decode_ms=6.5)
+    assert costs.online_decode_ms == 6.5
+    assert CodecCosts.from_json(costs.to_json()) == costs
+    assert CodecCosts({1: 5.0}, {1: 2.5}, 10.0, 7.0).online_decode_ms == 10.0  # older results: cv2's

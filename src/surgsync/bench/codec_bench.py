@@ -16,7 +16,7 @@ import cv2
 import numpy as np
 
 from .errors import BenchError
-from .stages import CodecCosts, parse_png_encode_bench
+from .stages import CodecCosts, parse_png_encode_bench, parse_writer_jpeg_decode
 
 #: camera_sim's and the raw logger's JPEG quality (config/sim.yaml, config/raw_logger.yaml)
 JPEG_QUALITY = 90
@@ -77,7 +77,7 @@ def measure(png_bench: str, frame_png: Optional[pathlib.Path], frame_jpeg: Optio
     if frame_png is not None and frame_png.is_file():
         image = cv2.imread(str(frame_png), cv2.IMREAD_COLOR)
         frame_bytes = int(image.size) if image is not None else frame_bytes
-    return CodecCosts(ms, ratio, decode, encode, frame_bytes)
+    return CodecCosts(ms, ratio, decode, encode, frame_bytes, parse_writer_jpeg_decode(out.stdout))
 
 
 def disk_write_mb_per_s(folder: pathlib.Path, size_mb: int = 1024, block_mb: int = 8) -> float:

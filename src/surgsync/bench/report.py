@@ -455,7 +455,9 @@ def codec_text(costs: Optional[Mapping[str, Any]], sample: Optional[Mapping[str,
     jpeg = "as camera_sim published it" if (sample or {}).get("jpeg_as_published") else "encoded from that frame at q90"
     rows = [[f"PNG encode, fast encoder, effort {e}", _num(png[e]), f"ratio {_num(ratio.get(e))}"]
             for e in sorted(png, key=lambda k: -int(k))]
-    rows += [["JPEG decode (cv2.imdecode)", _num(costs.get("jpeg_decode_ms")), f"JPEG {jpeg}"],
+    rows += [["JPEG decode, online writer (libjpeg-turbo to RGB, accurate)", _num(costs.get("writer_jpeg_decode_ms")),
+              "q90 JPEG of that frame (`png_encode_bench`)"],
+             ["JPEG decode (cv2.imdecode, detached_match)", _num(costs.get("jpeg_decode_ms")), f"JPEG {jpeg}"],
              ["JPEG encode q90 (cv2.imencode)", _num(costs.get("jpeg_encode_ms")), "the raw logger's cost per raw frame"]]
     return (f"Single-thread CPU per 1920x1080 frame on {frame} (`png_encode_bench`, OpenCV), median of 7-15:\n\n"
             + markdown_table(("codec", "ms per frame", "note"), rows))

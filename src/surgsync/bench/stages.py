@@ -16,6 +16,7 @@ from typing import Any, Dict, Mapping, Optional
 #: bytes of one raw 1920x1080 BGR frame
 RAW_1080P_BYTES = 1920 * 1080 * 3
 _PNG_LINE = re.compile(r"^fast\b.*?\s(\d):\s+([\d.]+) ms/frame\s+([\d.]+) MB\s+ratio ([\d.]+)")
+_JPEG_LINE = re.compile(r"^jpeg decode accurate\s*:\s+([\d.]+) ms/frame")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -27,6 +28,12 @@ class CodecCosts:
     jpeg_decode_ms: Optional[float]  # cv2.imdecode of a camera_sim JPEG (online writer, detached_match)
     jpeg_encode_ms: Optional[float]  # cv2.imencode at the raw logger's quality (raw cameras)
     frame_bytes: int = RAW_1080P_BYTES
+    #: the online writer's own decode (libjpeg-turbo to RGB, png_encode_bench); None: as cv2's
+    writer_jpeg_decode_ms: Optional[float] = None
+
+    @property
+    def online_decode_ms(self) -> Optional[float]:
+        return self.writer_jpeg_decode_ms if self.writer_jpeg_decode_ms is not None else self.jpeg_decode_ms
 
     def png_ms(self, effort: int) -> Optional[float]:
         return self.png_ms_by_effort.get(int(effort))
@@ -35,13 +42,14 @@ class CodecCosts:
         return {"png_ms_by_effort": {str(k): v for k, v in self.png_ms_by_effort.items()},
                 "png_ratio_by_effort": {str(k): v for k, v in self.png_ratio_by_effort.items()},
                 "jpeg_decode_ms": self.jpeg_decode_ms, "jpeg_encode_ms": self.jpeg_encode_ms,
-                "frame_bytes": self.frame_bytes}
+                "frame_bytes": self.frame_bytes, "writer_jpeg_decode_ms": self.writer_jpeg_decode_ms}
 
     @classmethod
     def from_json(cls, data: Mapping[str, Any]) -> "CodecCosts":
         return cls({int(k): float(v) for k, v in (data.get("png_ms_by_effort") or {}).items()},
                    {int(k): float(v) for k, v in (data.get("png_ratio_by_effort") or {}).items()},
-                   data.get("jpeg_decode_ms"), data.get("jpeg_encode_ms"), int(data.get("frame_bytes") or RAW_1080P_BYTES))
+                   data.get("jpeg_decode_ms"), data.get("jpeg_encode_ms"), int(data.get("frame_bytes") or RAW_1080P_BYTES),
+                   data.get("writer_jpeg_decode_ms"))
 
 
 def parse_png_encode_bench(text: str):
@@ -53,6 +61,15 @@ def parse_png_encode_bench(text: str):
             effort = int(match.group(1))
             ms[effort], ratio[effort] = float(match.group(2)), float(match.group(4))
     return ms, ratio
+
+
+def parse_writer_jpeg_decode(text: str) -> Optional[float]:
+    """The online writer's JPEG decode ms per frame (jpeg_decode: accurate) from png_encode_bench."""
+    for line in text.splitlines():
+        match = _JPEG_LINE.match(line.strip())
+        if match:
+            return float(match.group(1))
+    return None
 
 
 def _per(total: Optional[float], count: Optional[float], scale: float = 1000.0) -> Optional[float]:
@@ -69,7 +86,7 @@ def online_stages(cpu_s: float, system_s: Optional[float], wall_s: float, figure
     encode_s = None
     if at_effort and all(costs.png_ms(int(e)) is not None for e in at_effort):
         encode_s = sum(int(n) * cameras * costs.png_ms(int(e)) for e, n in at_effort.items()) / 1000
-    decode_s = (packets * cameras * costs.jpeg_decode_ms / 1000 if costs.jpeg_decode_ms is not None else None) \
+    decode_s = (packets * cameras * costs.online_decode_ms / 1000 if costs.online_decode_ms is not None else None) \
         if compressed else 0.0
     rest_s = cpu_s - (encode_s or 0.0) - (decode_s or 0.0)
     stages = {"decode": decode_s, "encode": encode_s, "receive_match_write": max(0.0, rest_s)}
@@ -120,7 +137,7 @@ def online_budget(rest_cores: Optional[float], packets_hz: float, cameras: int, 
     most disk), plus the rest (receive, match, write). The rest is given as measured (`cores`: its
     kinematic receive does not grow with the packets) and scaled from achieved_hz to packets_hz
     (`cores_scaled`: its file writes and live publication do): the need lies between the two."""
-    decode_ms = (costs.jpeg_decode_ms or 0.0) if compressed else 0.0
+    decode_ms = (costs.online_decode_ms or 0.0) if compressed else 0.0
     scale = max(1.0, packets_hz / achieved_hz) if achieved_hz else 1.0  # already above: as measured
     by_effort = {}
     for effort, png_ms in sorted(costs.png_ms_by_effort.items()):

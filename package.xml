@@ -39,6 +39,7 @@
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-h5py</exec_depend>
+  <exec_depend>python3-av</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-tqdm</exec_depend>
   <exec_depend>python3-pyqt5</exec_depend>

@@ -176,3 +176,12 @@ def test_progress_must_be_a_boolean():
     from surgsync.process.errors import ConfigError
     with pytest.raises(ConfigError, match="'progress' must be true or false"):
         pipeline.check_config(dict(load_config(), progress="yes"))
+
+
+def test_find_clips_leaves_raw_logs_out(tmp_path):
+    online = make_clip(tmp_path, frames=2, dataset="online")
+    offline = make_clip(tmp_path, frames=2, dataset="offline_data")
+    raw_log = tmp_path / "offline_raw" / "0"  # what the raw logger writes beside the clips
+    (raw_log / "meta").mkdir(parents=True)
+    (raw_log / "meta" / "streams.json").write_text("[]")
+    assert pipeline.find_clips(tmp_path) == [offline, online]

@@ -51,15 +51,21 @@ def stages_to_run(clip_path: pathlib.Path, requested: Sequence[str]) -> List[str
     return [name for name in STAGES if name in wanted]
 
 
+#: a raw log's stream manifest (docs/raw_log_format.md): its folder is no clip
+RAW_LOG_MANIFEST = pathlib.Path("meta") / "streams.json"
+
+
 def find_clips(data_root) -> List[pathlib.Path]:
-    """Clips of a data root: ``<data_root>/<online*|offline*>/<integer>/``, numerically sorted."""
+    """Clips of a data root: ``<data_root>/<online*|offline*>/<integer>/``, numerically sorted.
+    Raw logs (``offline_raw/<n>/``, matched into clips by detached_match) are left out."""
     root = pathlib.Path(data_root)
     if not root.is_dir():
         raise ClipError(f"data root {root} is not a folder")
     clips = []
     for dataset in sorted(p for p in root.iterdir() if p.is_dir()):
         if dataset.name.startswith(tuple(v.value for v in schema.Variant)):
-            clips += sorted((p for p in dataset.iterdir() if p.is_dir() and p.name.isdigit()),
+            clips += sorted((p for p in dataset.iterdir()
+                             if p.is_dir() and p.name.isdigit() and not (p / RAW_LOG_MANIFEST).is_file()),
                             key=lambda p: int(p.name))
     return clips
 

@@ -11,6 +11,7 @@ add_library(surgsync_online
   src/online/latency_stats.cpp
   src/online/online_config.cpp
   src/online/online_recorder.cpp
+  src/online/online_recorder_finish.cpp
   src/online/png_effort_control.cpp
   src/online/png_encoder.cpp
   src/online/recording_report.cpp

@@ -17,6 +17,11 @@ using recorder::StreamSpec;
 namespace {
 
 constexpr char kInProgressMarker[] = ".recording_in_progress";
+// Space held for the files written at the end (report, calibration, cut-short marker): a disk that
+// fills during the recording must still take them. A temp file in a frame folder, so that
+// finalize() frees it (and a crashed clip's repair removes it) like any partial write.
+constexpr char kSpaceReserve[] = "time_syn/.space_reserve.tmp";
+constexpr size_t kSpaceReserveBytes = 256 * 1024;
 
 // The raw clip's annotation folders written with every frame.
 const std::vector<std::string>& annotationFolders() {
@@ -68,6 +73,7 @@ bool ClipWriter::open(const std::string& data_root, const std::string& dataset,
       return false;
     }
   }
+  if (!writeText(kSpaceReserve, std::string(kSpaceReserveBytes, '\0'), error)) return false;
   return writeText(kInProgressMarker, "online_recorder is writing this clip\n", error);
 }
 

@@ -189,6 +189,8 @@ TEST(ClipWriter, FinalizeRemovesPartialFramesAndRenumbersInOrder) {
   std::string error;
   ASSERT_TRUE(writer.open(tmp.path.string(), "online", &error)) << error;
   EXPECT_EQ(fs::path(writer.clipDir()).filename(), "0");
+  // Space held for the report of a disk that fills (finalize frees it: checked below).
+  EXPECT_EQ(fs::file_size(fs::path(writer.clipDir()) / "time_syn" / ".space_reserve.tmp"), 256u * 1024);
   PngEncoder encoder(PngBackend::kLibdeflate, 1);
   for (uint64_t seq : {0, 2, 3, 4}) {
     NonFiniteCounter nf;

@@ -37,7 +37,8 @@ class ClipWriter {
   explicit ClipWriter(std::vector<recorder::StreamSpec> streams,
                       recorder::JpegDecodeMethod jpeg_decode = recorder::JpegDecodeMethod::kAccurate);
 
-  // Creates the next free <data_root>/<dataset>/<n>/ with every folder and the marker.
+  // Creates the next free <data_root>/<dataset>/<n>/ with every folder, the marker and 256 KiB held
+  // for the files of the end (released by finalize(): a full disk still takes the report).
   bool open(const std::string& data_root, const std::string& dataset, std::string* error);
   const std::string& clipDir() const { return clip_dir_; }
 

@@ -271,6 +271,8 @@ void OnlineRecorder::syncLoop() {
 }
 
 void OnlineRecorder::emit(std::vector<Policy::Match>&& matches, int64_t decided_after_ns) {
+  if (matches.empty()) return;
+  const int64_t decided_ns = nowNs();
   for (Policy::Match& match : matches) {
     Packet packet;
     packet.seq = next_seq_++;
@@ -297,7 +299,7 @@ void OnlineRecorder::emit(std::vector<Policy::Match>&& matches, int64_t decided_
         worst_latency_stream_ = worst_stream;
       }
     }
-    if (synced_) synced_->offer(packet, decided_after_ns);
+    if (synced_) synced_->offer(packet, decided_after_ns, decided_ns);
     if (!clip_) continue;  // write false: published only
     std::optional<Packet> dropped = queue_->push(std::move(packet));
     if (dropped) {

@@ -18,14 +18,14 @@ SyncedPublisher::SyncedPublisher(ros::NodeHandle& private_nh, std::vector<record
 
 SyncedPublisher::~SyncedPublisher() { stop(); }
 
-void SyncedPublisher::offer(const Packet& packet, int64_t decided_after_ns) {
+void SyncedPublisher::offer(const Packet& packet, int64_t decided_after_ns, int64_t decided_ns) {
   ++offered_;
   if (publisher_.getNumSubscribers() == 0) {  // nobody listens: not even queued
     std::lock_guard<std::mutex> lock(mutex_);
     ++without_subscriber_;
     return;
   }
-  queue_.push(Item{packet, decided_after_ns});  // a copy shares the image buffers
+  queue_.push(Item{packet, decided_after_ns, decided_ns});  // a copy shares the image buffers
 }
 
 void SyncedPublisher::stop() {
@@ -40,12 +40,16 @@ void SyncedPublisher::run() {
       ++without_subscriber_;
       continue;
     }
+    const int64_t taken_ns = static_cast<int64_t>(ros::Time::now().toNSec());
     SyncedFramePtr frame = toSyncedFrame(item->packet, streams_, arms_);
     publisher_.publish(SyncedFrameConstPtr(frame));
     const int64_t now_ns = static_cast<int64_t>(ros::Time::now().toNSec());
     std::lock_guard<std::mutex> lock(mutex_);
     ++published_;
     latency_ms_.push_back(recorder::nsToMs(now_ns - item->decided_after_ns));
+    decision_ms_.push_back(recorder::nsToMs(item->decided_ns - item->decided_after_ns));
+    handoff_ms_.push_back(recorder::nsToMs(taken_ns - item->decided_ns));
+    publish_ms_.push_back(recorder::nsToMs(now_ns - taken_ns));
   }
 }
 
@@ -56,7 +60,10 @@ nlohmann::json SyncedPublisher::report() const {
           {"published", published_},
           {"dropped_queue_full", queue_.droppedCount()},
           {"without_subscriber", without_subscriber_},
-          {"latency_ms", summaryJson(summarize(latency_ms_))}};
+          {"latency_ms", summaryJson(summarize(latency_ms_))},
+          {"decision_ms", summaryJson(summarize(decision_ms_))},
+          {"handoff_ms", summaryJson(summarize(handoff_ms_))},
+          {"publish_ms", summaryJson(summarize(publish_ms_))}};
 }
 
 }  // namespace online

@@ -140,11 +140,12 @@ def test_online_rows_and_codec_text():
     data["paper"]["online"]["online"].update(packets_admitted=570, packets_written=300, matched_of_received=0.99,
                                              match_drops=3, queue_overflow=270, disk_mb_per_s=200.0,
                                              png={"packets_at_effort": {"2": 100, "0": 200}})
-    data["paper"]["online"]["online"]["synced"].update(published=280, offered=570)
+    data["paper"]["online"]["online"]["synced"].update(published=280, offered=570, decision_ms={"p99": 0.5},
+                                                       handoff_ms={"p99": 7.25}, publish_ms={"p99": 1.0})
     data["paper"]["online"]["pixel_check"] = {"checked": 15, "mismatched": 0}
     row = report.online_rows(data)[0]
     assert row[1:4] == ["570", "300", "99.5 %"] and row[7] == "100 / 0 / 200" and row[8] == "280 / 570"
-    assert row[9] == "1.50 / 12.00 / 30.00" and row[-1] == "15 ok, 0 wrong"
+    assert row[9] == "1.50 / 12.00 / 30.00" and row[10] == "0.50 / 7.25 / 1.00" and row[-1] == "15 ok, 0 wrong"
     text = report.codec_text({"png_ms_by_effort": {"2": 9.4, "0": 2.4}, "png_ratio_by_effort": {"2": 3.1, "0": 1.0},
                               "jpeg_decode_ms": 9.5, "jpeg_encode_ms": 7.6, "writer_jpeg_decode_ms": 6.3},
                              {"png": True, "jpeg_as_published": True})

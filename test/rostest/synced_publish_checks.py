@@ -128,6 +128,9 @@ class SyncedPublishChecks(unittest.TestCase):
         kept_left = {stamp_ns(f.header.stamp) for f in self.r.recorded}
         self.assertEqual(set(self.by_left) - kept_left, set(), "clip frames never received live")
         self.assertGreater(synced["latency_ms"]["count"], 0)
+        for part in ("decision_ms", "handoff_ms", "publish_ms"):  # the latency's parts, per packet
+            self.assertEqual(synced[part]["count"], synced["latency_ms"]["count"], part)
+            self.assertGreaterEqual(synced[part]["median"], 0.0, part)
 
     def test_each_packet_equals_its_clip_frame(self):
         checked = 0

@@ -5,7 +5,10 @@
 // pointer (no serialization).
 //
 // Publication latency: from the arrival of the newest sample the policy had when it admitted the
-// packet (the one whose arrival let it decide) to the publish call, in ms.
+// packet (the one whose arrival let it decide) to the publish call, in ms; and its three parts,
+// to tell where a tail comes from: "decision_ms" (that arrival to the policy's decision: the
+// matching thread's wake-up), "handoff_ms" (decision to this thread taking the packet) and
+// "publish_ms" (conversion to SyncedFrame and the publish call).
 #pragma once
 
 #include <atomic>
@@ -34,17 +37,19 @@ class SyncedPublisher {
   SyncedPublisher& operator=(const SyncedPublisher&) = delete;
 
   // Hands a packet over (never blocks). `decided_after_ns`: ROS time of the arrival that let the
-  // policy admit it.
-  void offer(const Packet& packet, int64_t decided_after_ns);
+  // policy admit it; `decided_ns`: ROS time of the decision.
+  void offer(const Packet& packet, int64_t decided_after_ns, int64_t decided_ns);
   // Publishes what is queued, then stops the thread.
   void stop();
-  // {"topic", "offered", "published", "dropped_queue_full", "without_subscriber", "latency_ms"}.
+  // {"topic", "offered", "published", "dropped_queue_full", "without_subscriber", "latency_ms",
+  //  "decision_ms", "handoff_ms", "publish_ms"}.
   nlohmann::json report() const;
 
  private:
   struct Item {
     Packet packet;
     int64_t decided_after_ns = 0;
+    int64_t decided_ns = 0;
   };
   void run();
 
@@ -58,6 +63,9 @@ class SyncedPublisher {
   uint64_t published_ = 0;
   uint64_t without_subscriber_ = 0;
   std::vector<double> latency_ms_;
+  std::vector<double> decision_ms_;
+  std::vector<double> handoff_ms_;
+  std::vector<double> publish_ms_;
 };
 
 }  // namespace online

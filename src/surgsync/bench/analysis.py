@@ -150,7 +150,8 @@ def online_figures(report: Mapping[str, Any], left_published: Optional[np.ndarra
             "synced": {"published": synced.get("published"), "offered": synced.get("offered"),
                        "dropped_queue_full": synced.get("dropped_queue_full"),
                        "without_subscriber": synced.get("without_subscriber"),
-                       "latency_ms": synced.get("latency_ms") or {}}}
+                       "latency_ms": synced.get("latency_ms") or {},
+                       **{part: synced.get(part) or {} for part in ("decision_ms", "handoff_ms", "publish_ms")}}}
 
 
 def pixel_check(clip_dir, camera_log: PublishLog, frames_per_camera: int = PIXEL_CHECK_FRAMES) -> Dict[str, Any]:

@@ -371,6 +371,9 @@ def online_rows(results) -> List[List[str]]:
                      f"{synced.get('published')} / {synced.get('offered')}",
                      f"{_num(latency.get('median'))} / {_num(latency.get('p99'))} / {_num(latency.get('max'))}"
                      if latency.get("count") else "- (no subscriber)",
+                     " / ".join(_num((synced.get(part) or {}).get("p99"))
+                                for part in ("decision_ms", "handoff_ms", "publish_ms"))
+                     if latency.get("count") else "-",
                      _num(figures.get("disk_mb_per_s"), 1),
                      f"{check.get('checked', 0)} ok, {check.get('mismatched', 0)} wrong" if "error" not in check
                      else f"error: {check['error']}"])
@@ -381,7 +384,7 @@ def online_table(results) -> str:
     return markdown_table(("scenario", "packets matched", "written", "left matched (of published)",
                            "(of received)", "match drops", "writer queue drops", "packets at PNG effort 2 / 1 / 0",
                            "~synced published / offered", "publication latency median / p99 / max (ms)",
-                           "disk (MB/s, its report)", "pixels vs publish log"), online_rows(results))
+                           "p99 of its parts: decision / handoff / publish (ms)", "disk (MB/s, its report)", "pixels vs publish log"), online_rows(results))
 
 
 def budget_rows(results, scenarios) -> List[List[str]]:

@@ -16,7 +16,7 @@ namespace recorder {
 
 namespace {
 
-// Released vocabularies of meta_data.json (raw-clip-format.md).
+// Released vocabularies of meta_data.json (the public SurgSync toolbox's raw clip format).
 const std::vector<std::string> kSkillLevels = {"Expert", "Intermediate", "Novice", "Others"};
 const std::vector<std::string> kCaseTypes = {"Clinical",           "Ex-vivo",
                                              "Table-Top Phantom",  "Digital Simulation",

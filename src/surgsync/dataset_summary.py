@@ -21,7 +21,7 @@ from .clip import RawClip, schema
 from .clip.errors import ClipError
 from .process.pipeline import find_clips
 
-#: The released toolbox takes a clip's task from its most common phase (raw-clip-format.md).
+#: The released toolbox takes a clip's task from its most common phase (its raw clip format).
 TASK_OF_PHASE = {"1": "single_interrupted_stitch", "2": "cold_cut_dissection", "3": "peg_transfer",
                  "4": "tissue_manipulation", "5": "cold_cut_dissection_intestine",
                  "6": "cold_cut_dissection_skin_peel"}

@@ -32,7 +32,7 @@ NS_PER_MS = 1_000_000
 RECORDING_REPORT_FILES = ("recording_report.json", "meta/recording_report.json")
 REPORT_FOLDER = "sync_report"
 FREQUENCY_WINDOW_NS = 1_000_000_000
-#: The SurgSync paper's recorder comparison (shared/reference/paper-figures.md).
+#: The SurgSync paper's recorder comparison (its table of online- against offline-matching figures).
 PAPER_FIGURES = {
     "online": {"latency_mean_ms": 6.36, "latency_std_ms": 4.72, "latency_median_ms": 5.58,
                "frequency_mean_hz": 4.04, "frequency_std_hz": 1.69},

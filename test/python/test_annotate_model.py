@@ -20,7 +20,7 @@ from surgsync.params import load_defaults
 VOCABULARY = load_vocabulary()
 RELEASED = SHARED_DIR / "data" / "workflow_description.json"
 # The released vocabulary's ids with a hash for each of its descriptions (not its words), shipped so
-# that the check below runs everywhere, ../shared or not.
+# that the check below runs everywhere, whether or not a copy of the released file is at hand.
 RELEASED_IDS = REPO_ROOT / "test" / "data" / "released_workflow_ids.json"
 
 

@@ -194,7 +194,7 @@ def test_hand_eye_reader_accepts_both_files_and_bare_fragment(tmp_path):
     bare = json.dumps(hand_eye_files_dict("PSM2", matrix)["PSM2-registration-open-cv.json"])[1:-1]
     (tmp_path / "bare.json").write_text(bare)
     assert np.allclose(read_hand_eye(tmp_path / "bare.json"), matrix)
-    # The dVRK variant in the base-frame layout of dvrk-interfaces.md is told apart by its name.
+    # The dVRK variant in the base-frame layout of the dVRK's own files is told apart by its name.
     flipped = np.diag([-1.0, -1.0, 1, 1]) @ matrix
     (tmp_path / "PSM2-registration-dVRK.json").write_text(
         json.dumps({"base-frame": {"reference-frame": "cam", "transform": flipped.tolist()}}))

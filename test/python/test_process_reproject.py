@@ -140,7 +140,7 @@ def test_hand_eye_of_either_file_form_gives_the_same_transform(tmp_path):
     for name, document in documents.items():
         paths[name] = tmp_path / name
         paths[name].write_text(json.dumps(document))
-    # the base-frame layout of a dVRK file (as dvrk-interfaces.md describes it and the simulator writes)
+    # the base-frame layout of a dVRK file (as the dVRK writes it and the simulator too)
     flipped = (DVRK_FLIP @ factory.CAMERA_T_BASE).tolist()
     both = tmp_path / "both" / "PSM1-registration-dVRK.json"
     both.parent.mkdir()

@@ -1,7 +1,7 @@
 // rostest node for sim_topics.test: every simulated topic has the dVRK name and type and runs at
 // its rate. C++ because rospy cannot keep up with ~30 kHz of kinematics messages.
 // The expected names and types are written out here from the dVRK's own interface (dVRK 2.2+ CRTK
-// naming, /work/shared/reference/dvrk-interfaces.md), not taken from the simulator's topic table:
+// naming, as the dVRK's ROS interface documents it), not taken from the simulator's topic table:
 // a topic the simulator misnames, mistypes or forgets fails, whatever its table says.
 // Rates are judged on header stamps (the publisher's schedule: median stamp step = 1 / rate) and
 // on arrival counts with a loose floor, so a loaded 2-core machine does not fail the test.

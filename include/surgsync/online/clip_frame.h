@@ -1,4 +1,4 @@
-// Builders of the raw clip's per-frame JSON (raw-clip-format.md, online variant) from a packet.
+// Builders of the raw clip's per-frame JSON (SurgSync raw clip format, online) from a packet.
 // Pure functions: no I/O. Field names follow the format exactly; every float is finite.
 #pragma once
 

@@ -1,4 +1,4 @@
-// Writes one online raw clip: <data_root>/<dataset>/<n>/ (raw-clip-format.md).
+// Writes one online raw clip: <data_root>/<dataset>/<n>/ (the SurgSync raw clip format).
 //
 // Frames are written under a provisional index (the packet's seq: admission order, which is
 // reference stamp order), each file through a hidden temp file + rename, time_syn last. Packets

@@ -24,7 +24,7 @@ struct StereoExtrinsics {
 StereoExtrinsics stereoFromCameraInfo(const CameraCalibration& left,
                                       const CameraCalibration& right);
 
-// ROS camera_info YAML plus R_stereo / T_stereo (raw-clip-format.md, "Calibration files").
+// ROS camera_info YAML plus R_stereo / T_stereo (the raw clip format's calibration files).
 std::string cameraCalibrationYaml(const CameraCalibration& calibration,
                                   const StereoExtrinsics& extrinsics);
 

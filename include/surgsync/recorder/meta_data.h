@@ -1,4 +1,4 @@
-// meta_data.json (raw-clip-format.md) from the recorders' launch args; both recorders write it.
+// meta_data.json (SurgSync raw clip format) from the recorders' launch args; both write it.
 #pragma once
 
 #include <string>

@@ -16,7 +16,7 @@
 namespace surgsync {
 namespace recorder {
 
-// Fields of meta_data.json (raw-clip-format.md); an empty string is written as null.
+// Fields of meta_data.json (SurgSync raw clip format); an empty string is written as null.
 struct MetaData {
   std::string user_id;
   std::string skill_level;                   // Expert | Intermediate | Novice | Others

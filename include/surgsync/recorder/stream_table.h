@@ -24,7 +24,7 @@ struct ArmTopicRow {
   bool psm_only;
 };
 
-// The dVRK CRTK topics recorded for each arm (see shared/reference/dvrk-interfaces.md).
+// The dVRK CRTK topics recorded for each arm (the dVRK 2.2+ CRTK interface).
 const std::vector<ArmTopicRow>& armTopicTable();
 
 enum class CameraId { kLeft, kRight, kSide };

@@ -12,9 +12,9 @@ from .metrics import ratio
 from .scenarios import camera_of
 
 MB = 1e6
-#: The paper's offline recording frequency without the side camera (paper-figures.md).
+#: The paper's offline recording frequency without the side camera (SurgSync paper).
 PAPER_OFFLINE_NO_SIDE_HZ = 15.0
-#: The precursor's detached matching took 3-5x the recorded duration (paper-figures.md).
+#: The precursor's detached matching took 3-5x the recorded duration (SurgSync paper).
 PAPER_DETACHED_PER_RECORDED = (3.0, 5.0)
 # The targets of issues #12 (item 5) and #15, checked on the scenarios marked `targets: true`.
 TARGET_ONLINE_LATENCY_MEAN_MS = 0.5

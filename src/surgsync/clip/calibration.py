@@ -132,8 +132,9 @@ def read_hand_eye(path) -> np.ndarray:
     Accepts the open-cv form ``{"base-frame": {"transform": ...}}`` (also as a bare fragment
     without the outer braces, as some real files are) and the dVRK form. The dVRK variant holds the
     transform pre-multiplied by diag(-1,-1,1,1), whether it is written as ``{"name", "measured_cp"}``
-    (raw clip format) or in the ``base-frame`` layout (dvrk-interfaces.md): a file is taken as the
-    dVRK variant when its name ends in ``-registration-dVRK.json`` or it has ``measured_cp``.
+    (raw clip format) or in the ``base-frame`` layout (the dVRK's own registration files): a file
+    is taken as the dVRK variant when its name ends in ``-registration-dVRK.json`` or it has
+    ``measured_cp``.
     """
     path = pathlib.Path(path)
     try:

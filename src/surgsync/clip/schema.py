@@ -1,6 +1,7 @@
 """The raw clip format as data: folder names, JSON keys and pure record builders/parsers (no I/O).
 
-Field by field this follows ``shared/reference/raw-clip-format.md`` (the released SurgSync layout).
+Field by field this follows the raw clip format of the released SurgSync dataset and its public
+post-processing toolbox.
 Units: positions in metres, angles in radians, quaternions x, y, z, w, stamps in integer nanoseconds
 (on disk as ``{"sec", "nsec"}`` header stamps).
 """

@@ -77,7 +77,7 @@ def read_clip(clip: RawClip, arms: Sequence[str], layouts: Sequence[VectorLayout
         stamps.append(clip.time_syn(index)["images"]["left"])
         values.append(frame_values({arm: clip.kinematics(arm, index) for arm in arms}, layouts))
         labels = clip.contact(index) or {}
-        # A PSM without a contact sensor is written 0 (raw-clip-format.md), so absent means 0 too.
+        # A PSM without a contact sensor is written 0 (the raw clip format), so absent means 0 too.
         contact.append([int(labels.get(arm) or 0) for arm in schema.CONTACT_ARMS])
     return ClipFrames(clip=clip, task=task or clip_task(clip, clip.meta()), indices=list(clip.indices),
                       left_stamp_ns=np.asarray(stamps, dtype=np.int64), values=values,

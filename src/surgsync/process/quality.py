@@ -17,7 +17,7 @@ from .errors import StageInputError
 from .stage import StagePlan
 
 NAME = "quality"
-#: The SurgSync paper's sharpness of suturing sequences (shared/reference/paper-figures.md), for context.
+#: The SurgSync paper's sharpness of suturing sequences (as the paper reports it), for context.
 PAPER_SHARPNESS = "modern endoscope 529.48 ± 23.77, stock dVRK-Si endoscope 16.93 ± 2.47"
 PREREQUISITES: Tuple[str, ...] = ()
 FRAMES_FILE = "sharpness.csv"

@@ -197,13 +197,14 @@ def test_playback_speed_and_clamping(tmp_path):
         playback.set_speed(4.0)
 
 
-def test_readme_section_lists_every_shortcut_and_option():
-    readme = (REPO_ROOT / "README.md").read_text()
-    section = readme[readme.index("<!-- section:annotate -->"):readme.index("<!-- /section:annotate -->")]
+def test_annotation_doc_lists_every_shortcut_and_option():
+    doc = (REPO_ROOT / "docs" / "annotation.md").read_text()
+    section = doc[doc.index("<!-- section:annotate -->"):doc.index("<!-- /section:annotate -->")]
     assert markdown_table() in section
     for name, default in load_defaults(DEFAULTS_PATH).items():
         assert f"| `--{name.replace('_', '-')}` | `{json.dumps(default)}` |" in section, name
-    assert "docs/images/annotate.png" in section
+    assert "](images/annotate.png)" in section  # the screenshot, relative to docs/
+    assert (REPO_ROOT / "docs" / "images" / "annotate.png").is_file()
 
 
 def test_missing_folder_and_null_records_are_reported(tmp_path):

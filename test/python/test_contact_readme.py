@@ -1,5 +1,6 @@
-"""The README's contact section documents every parameter of the contact bridge and camera node
-with the default that config/*.yaml really has, and every launch arg of the camera launch files."""
+"""docs/contact_and_cameras.md (its contact section) documents every parameter of the contact bridge
+and camera node with the default that config/*.yaml really has, and every launch arg of the camera
+launch files."""
 import pathlib
 import re
 import xml.etree.ElementTree as ET
@@ -10,8 +11,8 @@ import yaml
 from surgsync import params
 
 REPO = pathlib.Path(__file__).resolve().parents[2]
-README = (REPO / "README.md").read_text()
-SECTION = README[README.index("<!-- section:contact -->"):README.index("<!-- /section:contact -->")]
+DOC = (REPO / "docs" / "contact_and_cameras.md").read_text()
+SECTION = DOC[DOC.index("<!-- section:contact -->"):DOC.index("<!-- /section:contact -->")]
 
 
 def table_rows(section):
@@ -29,8 +30,8 @@ def test_every_parameter_with_its_default(config):
     rows = table_rows(SECTION)
     for name, default in params.load_defaults(REPO / "config" / config).items():
         cell = rows.get(f"`{name}`")
-        assert cell is not None, f"README contact section lacks parameter {name} of {config}"
-        assert yaml.safe_load(cell.strip("`")) == default, f"{name}: README says {cell}, {config} has {default!r}"
+        assert cell is not None, f"docs/contact_and_cameras.md lacks parameter {name} of {config}"
+        assert yaml.safe_load(cell.strip("`")) == default, f"{name}: docs/contact_and_cameras.md says {cell}, {config} has {default!r}"
 
 
 def test_every_camera_launch_arg_is_documented():
@@ -38,4 +39,4 @@ def test_every_camera_launch_arg_is_documented():
     for launch in ("endoscope.launch", "side_usb.launch"):
         root = ET.parse(REPO / "launch/camera" / launch).getroot()
         missing = [a.get("name") for a in root.iter("arg") if a.get("name") not in documented]
-        assert not missing, f"{launch}: args {missing} not in the README contact section"
+        assert not missing, f"{launch}: args {missing} not in docs/contact_and_cameras.md"

@@ -1,5 +1,5 @@
 <!-- surgsync nodelets (library: surgsync_nodelets). Load them into one manager with the camera
-     nodelet so that images pass as shared pointers: see README "Zero-copy with nodelets". -->
+     nodelet so that images pass as shared pointers: see docs/online_recording.md, "Zero-copy with nodelets". -->
 <library path="lib/libsurgsync_nodelets">
   <class name="surgsync/CameraSimNodelet" type="surgsync::nodelets::CameraSimNodelet"
          base_class_type="nodelet::Nodelet">

@@ -13,7 +13,7 @@ warmup_s: 3.0     # each recorder's simulator runs this long before the recorder
                   # the manager's CPU over its last 2 s is camera_sim's own)
 source_rate_tolerance: 0.95   # a run where the simulator achieved less than this share of a nominal rate is marked, not counted
 
-# `rosbag record` as a careful user runs it for 1080p raw images (see the README, section benchmarks):
+# `rosbag record` as a careful user runs it for 1080p raw images (see docs/performance.md, "rosbag settings"):
 rosbag:
   buffsize_mb: 4096   # --buffsize: the in-memory queue between subscribers and the writer (default 256 MB
                       # holds < 0.3 s of 1080p stereo+side raw video; overflow drops messages)

@@ -1,4 +1,4 @@
-# contact_bridge.py parameters (README section "contact" has the table). Loaded by
+# contact_bridge.py parameters (docs/contact_and_cameras.md has the table). Loaded by
 # launch/contact_bridge.launch; the node takes its defaults from this file too.
 
 # Arms that carry a contact sensor; one latched state topic each.

@@ -1,5 +1,5 @@
-// online_recorder: records synchronized packets into an online raw clip (see README, "Online
-// recording"). All the work is in surgsync::online::OnlineRecorder; the lifecycle (shared with the
+// online_recorder: records synchronized packets into an online raw clip (see
+// docs/online_recording.md). All the work is in surgsync::online::OnlineRecorder; the lifecycle (shared with the
 // nodelet form) in surgsync::recorder::runRecordingNode.
 #include <ros/ros.h>
 

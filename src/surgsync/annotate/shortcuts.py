@@ -1,6 +1,6 @@
 """Every keyboard shortcut of the annotation window, in one table.
 
-The window binds its actions from this table and the help overlay (and the README table) list it,
+The window binds its actions from this table and the help overlay (and the table in docs/annotation.md) list it,
 so a key cannot be bound without being documented. Keys use Qt's QKeySequence text form.
 """
 from __future__ import annotations
@@ -57,7 +57,7 @@ SHORTCUTS = (
 
 
 def markdown_table() -> str:
-    """The shortcuts as a Markdown table (what the README shows)."""
+    """The shortcuts as a Markdown table (what docs/annotation.md shows)."""
     lines = ["| keys | action |", "| --- | --- |"]
     for shortcut in SHORTCUTS:
         keys = " / ".join(f"`{k}`" for k in shortcut.keys)

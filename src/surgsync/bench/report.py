@@ -509,7 +509,7 @@ def results_markdown(meta: Mapping[str, Any], results: Mapping[str, Mapping[str,
     loads = meta.get("load_at_scenario_start") or {}
     lines += [scenario_line(s, loads, results) for s in scenarios]
     lines += ["", "## Results", "", main_table(results), "",
-              "Columns: see the README, section *Performance (benchmarks)*. Values in brackets: the simulator fell "
+              "Columns: see docs/performance.md. Values in brackets: the simulator fell "
               "behind its nominal rates in that run, so they are not counted.", "",
               "## Targets", "", targets_table(results, scenarios), "", pixel_check_text(results), "",
               "## Where the CPU goes", "",

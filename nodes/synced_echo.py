@@ -3,7 +3,8 @@
 
 A small consumer of the online recorder's live synchronized packets (surgsync/SyncedFrame): prints
 every period_s the packet rate, packets missed (gaps in frame_index) and the streams farthest from
-the reference stamp. A policy node subscribes the same way (docs/online_recording.md, "Live synchronized packets").
+the reference stamp. A policy node subscribes the same way (docs/online_recording.md, "Live
+synchronized packets").
 Logic: surgsync.live.
 """
 import sys

@@ -3,7 +3,7 @@
 tolerance_ms: 10.0        # a packet is admitted only if every required stream has a sample this close to the left image stamp
 side_tolerance_ms: 20.0   # the side camera's own tolerance (30 Hz: frames 33 ms apart)
 contact_max_age_ms: 500.0 # held contact state: the latest at or before the left stamp, if no older than this
-arrival_wait_ms: 500.0    # a stream with no sample after the left stamp yet: wait this long past stamp + tolerance before deciding
+arrival_wait_ms: 900.0    # a stream with no sample after the left stamp yet: wait this long past stamp + tolerance before deciding (a simulated dVRK on a saturated 2-core machine lagged up to 0.37 s, and its samples then arrived later still)
 buffer_span: 1.0          # s of stamps kept per stream (1 kHz kinematics: ~1000 samples)
 max_stamp_lead_ms: 500.0  # a sample stamped further ahead of its arrival time is a clock jump: never used, counted
 queue_size: 16            # matched packets waiting for the writers; when full the oldest is dropped (counted)

@@ -16,7 +16,7 @@ struct OnlineRecorderConfig {
   double tolerance_ms = 10.0;          // required streams: max |stamp - left image stamp|
   double side_tolerance_ms = 20.0;     // side camera (a 30 Hz camera is never nearer than 16.7 ms)
   double contact_max_age_ms = 500.0;   // held contact state: oldest usable (heartbeat 10 Hz)
-  double arrival_wait_ms = 500.0;      // how long past stamp + tolerance a sample may be in transit
+  double arrival_wait_ms = 900.0;      // how long past stamp + tolerance a sample may be in transit
   double buffer_span_s = 1.0;          // per-stream buffer bound, in stamp time
   double max_stamp_lead_ms = 500.0;    // a stamp further ahead of its arrival is a clock jump
   int queue_size = 16;                 // packets waiting for the writers (1080p stereo: ~12 MB each)

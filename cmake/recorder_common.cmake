@@ -5,8 +5,10 @@ find_package(topic_tools REQUIRED)  # ShapeShifter: *_cp as PoseStamped or Trans
 find_package(nlohmann_json 3 REQUIRED)
 find_package(yaml-cpp REQUIRED)  # checking calibration_dir files at start
 
-# The sample types and the JPEG helpers (no ROS): also linked by the raw logger's pure library.
+# The sample types, the JPEG helpers and crash-safe file output (no ROS): also linked by the raw
+# logger's pure library, so that both recorders write files and judge a full disk one way.
 add_library(surgsync_image_frame
+  src/recorder/file_io.cpp
   src/recorder/jpeg.cpp
   src/recorder/samples.cpp)
 find_package(JPEG REQUIRED)  # libjpeg-turbo: compressed frames decoded straight to BGR
@@ -17,7 +19,6 @@ add_library(surgsync_recorder_common
   src/recorder/calibration_io.cpp
   src/recorder/camera_latency.cpp
   src/recorder/conversions.cpp
-  src/recorder/file_io.cpp
   src/recorder/meta_data.cpp
   src/recorder/recording.cpp
   src/recorder/recorder_config.cpp

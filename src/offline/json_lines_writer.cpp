@@ -1,6 +1,7 @@
 #include "surgsync/offline/json_lines_writer.h"
 
 #include "surgsync/offline/posix_file.h"
+#include "surgsync/recorder/file_io.h"
 
 #include <fcntl.h>
 #include <unistd.h>
@@ -53,30 +54,13 @@ void JsonLinesWriter::finalize() {
     first = false;
   }
   list += "\n]\n";
-  writeFileAtomically(path_, list);
+  std::string error;
+  if (!recorder::writeFileDurable(path_, list, &error)) throw std::runtime_error(error);
 }
 
 uint64_t JsonLinesWriter::entryCount() const {
   std::lock_guard<std::mutex> lock(mutex_);
   return entries_;
-}
-
-void writeFileAtomically(const std::string& path, const std::string& content) {
-  const std::string temporary = path + ".tmp";
-  const int fd = ::open(temporary.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  if (fd < 0) throw std::runtime_error("cannot create " + temporary + ": " + std::strerror(errno));
-  try {
-    writeAllOrThrow(fd, content.data(), content.size(), temporary);
-  } catch (const std::exception&) {
-    ::close(fd);
-    ::unlink(temporary.c_str());  // a full disk: leave the old file, free what the copy took
-    throw;
-  }
-  ::fsync(fd);
-  ::close(fd);
-  if (std::rename(temporary.c_str(), path.c_str()) != 0) {
-    throw std::runtime_error("cannot rename " + temporary + " to " + path + ": " + std::strerror(errno));
-  }
 }
 
 }  // namespace offline

@@ -1,4 +1,5 @@
 #include "surgsync/offline/posix_file.h"
+#include "surgsync/recorder/file_io.h"
 
 #include <unistd.h>
 
@@ -23,8 +24,7 @@ void writeAllOrThrow(int fd, const void* data, size_t size, const std::string& p
 }
 
 std::string writeFailureStopReason(const std::string& error) {
-  const bool disk_full = error.find(std::strerror(ENOSPC)) != std::string::npos;
-  return (disk_full ? "disk full: " : "write failed: ") + error;
+  return (recorder::isDiskFullError(error) ? "disk full: " : "write failed: ") + error;
 }
 
 }  // namespace offline

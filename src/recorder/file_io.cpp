@@ -13,8 +13,22 @@ namespace fs = std::filesystem;
 namespace surgsync {
 namespace recorder {
 
+namespace {
+bool writeThroughTemporary(const std::string& path, const void* data, size_t size, std::string* error,
+                           WrittenFiles* written, bool durable);
+}  // namespace
+
 bool writeFileAtomic(const std::string& path, const std::string& content, std::string* error) {
-  return writeFileAtomic(path, content.data(), content.size(), error);
+  return writeThroughTemporary(path, content.data(), content.size(), error, nullptr, false);
+}
+
+bool writeFileAtomic(const std::string& path, const void* data, size_t size, std::string* error,
+                     WrittenFiles* written) {
+  return writeThroughTemporary(path, data, size, error, written, false);
+}
+
+bool writeFileDurable(const std::string& path, const std::string& content, std::string* error) {
+  return writeThroughTemporary(path, content.data(), content.size(), error, nullptr, true);
 }
 
 WrittenFiles::~WrittenFiles() {
@@ -35,8 +49,10 @@ void WrittenFiles::drop(int fd) {
   ::close(fd);
 }
 
-bool writeFileAtomic(const std::string& path, const void* data, size_t size, std::string* error,
-                     WrittenFiles* written) {
+namespace {
+
+bool writeThroughTemporary(const std::string& path, const void* data, size_t size, std::string* error,
+                           WrittenFiles* written, bool durable) {
   // Hidden ".<name>.tmp" beside the target: readers and the clip validator skip (and flag) it.
   const fs::path target(path);
   const std::string tmp =
@@ -66,6 +82,7 @@ bool writeFileAtomic(const std::string& path, const void* data, size_t size, std
     const int kept = ::dup(fd);
     if (kept >= 0) written->add(kept);
   }
+  if (durable && write_errno == 0 && ::fsync(fd) != 0) write_errno = errno;
   if (::close(fd) != 0 && write_errno == 0) write_errno = errno;
   if (write_errno != 0) {
     *error = "cannot write " + tmp + ": " + std::strerror(write_errno);
@@ -80,6 +97,8 @@ bool writeFileAtomic(const std::string& path, const void* data, size_t size, std
   }
   return true;
 }
+
+}  // namespace
 
 bool isDiskFullError(const std::string& error) {
   return error.find(std::strerror(ENOSPC)) != std::string::npos ||

@@ -12,6 +12,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <limits>
@@ -21,6 +22,7 @@
 #include "surgsync/offline/json_lines_writer.h"
 #include "surgsync/offline/posix_file.h"
 #include "surgsync/offline/raw_kinematics_writer.h"
+#include "surgsync/recorder/file_io.h"
 
 using surgsync::offline::KinMessageType;
 using surgsync::offline::RawKinematicsWriter;
@@ -182,21 +184,26 @@ TEST(RawKinematicsWriter, WriteErrorIsLatchedNotThrownAndFlushedRecordsStay) {
 }
 
 // A final file that does not fit keeps the old one and leaves no temporary copy taking space.
-TEST(WriteFileAtomically, AWriteErrorThrowsAndLeavesNoTemporaryFile) {
+TEST(WriteFileDurable, AWriteErrorKeepsTheOldFileAndLeavesNoTemporaryFile) {
   const std::string path = tempPath("atomic.json");
-  surgsync::offline::writeFileAtomically(path, "old\n");
+  std::string error;
+  ASSERT_TRUE(surgsync::recorder::writeFileDurable(path, "old\n", &error)) << error;
   {
     FileSizeLimit limit(64);
     ASSERT_TRUE(limit.ok());
-    EXPECT_THROW(surgsync::offline::writeFileAtomically(path, std::string(1000, 'x')), std::runtime_error);
+    EXPECT_FALSE(surgsync::recorder::writeFileDurable(path, std::string(1000, 'x'), &error));
   }
+  EXPECT_NE(error.find("cannot write"), std::string::npos) << error;
   EXPECT_EQ(fileSize(path), 4);
-  EXPECT_EQ(fileSize(path + ".tmp"), -1);
+  const std::filesystem::path target(path);
+  EXPECT_EQ(fileSize((target.parent_path() / ("." + target.filename().string() + ".tmp")).string()), -1);
 }
 
 TEST(WriteFailureStopReason, NamesAFullDiskAsSuch) {
   const std::string full = std::string("cannot write /d/x.bin: ") + std::strerror(ENOSPC);
   EXPECT_EQ(surgsync::offline::writeFailureStopReason(full), "disk full: " + full);
+  const std::string quota = std::string("cannot write /d/x.bin: ") + std::strerror(EDQUOT);
+  EXPECT_EQ(surgsync::offline::writeFailureStopReason(quota), "disk full: " + quota);
   EXPECT_EQ(surgsync::offline::writeFailureStopReason("cannot write /d/x.bin: Input/output error"),
             "write failed: cannot write /d/x.bin: Input/output error");
 }

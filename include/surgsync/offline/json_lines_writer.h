@@ -32,8 +32,5 @@ class JsonLinesWriter {
   mutable std::mutex mutex_;
 };
 
-// Writes `content` to `path` via a temporary file, fsync and rename (never a half-written file).
-void writeFileAtomically(const std::string& path, const std::string& content);
-
 }  // namespace offline
 }  // namespace surgsync

@@ -12,7 +12,8 @@ namespace offline {
 void writeAllOrThrow(int fd, const void* data, size_t size, const std::string& path);
 
 // The stop reason of a recording cut short by a write error: "disk full: <error>" when the error
-// is ENOSPC's (its strerror text), else "write failed: <error>".
+// is a full disk or quota (recorder::isDiskFullError, as the online recorder decides), else
+// "write failed: <error>".
 std::string writeFailureStopReason(const std::string& error);
 
 }  // namespace offline

@@ -38,6 +38,10 @@ class WrittenFiles {
 bool writeFileAtomic(const std::string& path, const void* data, size_t size, std::string* error,
                      WrittenFiles* written = nullptr);
 
+// As writeFileAtomic, with an fsync before the rename: for a file written once at the end whose
+// loss on a power cut would cost the recording (the raw logger's final frame lists), not per frame.
+bool writeFileDurable(const std::string& path, const std::string& content, std::string* error);
+
 // Whether a write error message of this file is a full disk or quota (ENOSPC, EDQUOT): nothing
 // more can be written there.
 bool isDiskFullError(const std::string& error);

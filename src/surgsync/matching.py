@@ -10,12 +10,10 @@ from typing import Optional, Sequence
 
 import numpy as np
 
+from .units import ms_to_ns  # noqa: F401 (part of this module's API)
+
 #: Above this dot product the quaternions are nearly equal and slerp is replaced by normalized lerp.
 _SLERP_LINEAR_DOT = 0.9995
-
-
-def ms_to_ns(milliseconds: float) -> int:
-    return int(round(milliseconds * 1_000_000))
 
 
 def closest_index(stamps_ns: np.ndarray, t_ns: int) -> int:

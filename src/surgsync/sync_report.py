@@ -26,8 +26,8 @@ from .clip.errors import ClipError
 from .sim.publish_log import PublishLogError
 from .clip.io import atomic_write_bytes, read_json
 from .clip.order import index_gap_problem, stamp_order_problem
+from .units import ns_to_ms, ns_to_s
 
-NS_PER_MS = 1_000_000
 #: The recorder's own report at the clip root (drops, queue overflows); optional.
 RECORDING_REPORT_FILES = ("recording_report.json", "meta/recording_report.json")
 REPORT_FOLDER = "sync_report"
@@ -39,14 +39,6 @@ PAPER_FIGURES = {
     "offline": {"latency_mean_ms": 1.35, "latency_std_ms": 0.81, "latency_median_ms": 1.33,
                 "frequency_mean_hz": 10.0, "frequency_std_hz": None},
 }
-
-
-def ns_to_ms(value_ns):
-    return np.asarray(value_ns, dtype=np.float64) / NS_PER_MS
-
-
-def ns_to_s(value_ns):
-    return np.asarray(value_ns, dtype=np.float64) / 1e9
 
 
 def topic_names(parsed_time_syn: Mapping[str, Any]) -> Iterable[Tuple[str, int]]:

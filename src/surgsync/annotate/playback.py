@@ -6,15 +6,11 @@ from typing import Optional
 
 from surgsync.clip import RawClip
 from surgsync.clip.errors import ClipError
+from surgsync.units import ns_to_ms
 
-NS_PER_MS = 1_000_000
 SPEEDS = (0.5, 1.0, 2.0)
 #: Frame period assumed when a clip's time_syn stamps cannot be read (30 fps).
 FALLBACK_FRAME_PERIOD_NS = 33_333_333
-
-
-def ns_to_ms(duration_ns: int) -> float:
-    return duration_ns / NS_PER_MS
 
 
 def frame_period_ns(clip: RawClip, sample_frames: int = 31) -> int:

@@ -10,7 +10,8 @@ from typing import Tuple
 
 import numpy as np
 
-NS_PER_S = 1_000_000_000
+from ..units import NS_PER_S
+
 _HEADER = struct.Struct("<III")
 _UINT32 = struct.Struct("<I")
 

@@ -10,8 +10,8 @@ gi.require_version("Gst", "1.0")
 from gi.repository import GLib, Gst  # noqa: E402  (after require_version)
 
 from .params import SINK_NAME  # noqa: E402
+from ..units import NS_PER_S  # noqa: E402
 
-NS_PER_S = 1_000_000_000
 
 
 class CaptureError(RuntimeError):

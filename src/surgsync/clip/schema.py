@@ -12,8 +12,8 @@ import math
 from typing import Any, Dict, Iterable, Mapping, Optional, Sequence, Tuple
 
 from .errors import ClipFormatError
+from ..units import NS_PER_S
 
-NS_PER_S = 1_000_000_000
 #: Every stamp of a frame must lie this close to image_left_stamp (the toolbox stores int32 ns deltas).
 STAMP_WINDOW_NS = 2_100_000_000
 

@@ -25,7 +25,8 @@ from typing import Dict, Mapping, NamedTuple, Sequence
 
 import numpy as np
 
-NS_PER_MS = 1_000_000
+from ..units import NS_PER_MS, ms_to_ns, ns_to_ms  # noqa: F401 (ms_to_ns, ns_to_ms: part of this module's API)
+
 FILE_NAME = "surgsync_camera_latency.json"
 FIELDS = ("latency_ms", "std_ms", "p99_ms", "n")
 
@@ -54,14 +55,6 @@ class LatencyStats(NamedTuple):
 
     def record(self) -> CameraLatency:
         return CameraLatency(self.latency_ms, self.std_ms, self.p99_ms, self.n)
-
-
-def ns_to_ms(value_ns) -> float:
-    return float(value_ns) / NS_PER_MS
-
-
-def ms_to_ns(value_ms: float) -> int:
-    return int(round(float(value_ms) * NS_PER_MS))
 
 
 def summarize(delays_ns: Sequence[int], display_latency_ns: int = 0) -> LatencyStats:

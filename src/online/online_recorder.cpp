@@ -179,6 +179,7 @@ void OnlineRecorder::onSample(const StreamSpec& spec, recorder::Sample&& sample)
   const int64_t receive_ns = recorder::receiveTimeOf(sample);
   const size_t stream = static_cast<size_t>(spec.index);
   bool accepted = false;
+  bool may_decide = false;
   SyncStreamStats before;
   SyncStreamStats after;
   {
@@ -187,12 +188,15 @@ void OnlineRecorder::onSample(const StreamSpec& spec, recorder::Sample&& sample)
     before = policy_->stats().streams[stream];
     accepted = policy_->add(stream, stamp_ns, std::move(sample), receive_ns);
     after = policy_->stats().streams[stream];
+    may_decide = accepted && policy_->mayDecide(stream, stamp_ns);
   }
-  {
-    std::lock_guard<std::mutex> wake_lock(sync_wake_mutex_);
-    sample_arrived_ = true;
+  if (may_decide) {  // the matching thread wakes for the samples that can decide, not for all
+    {
+      std::lock_guard<std::mutex> wake_lock(sync_wake_mutex_);
+      sample_arrived_ = true;
+    }
+    sync_wake_.notify_one();
   }
-  sync_wake_.notify_one();
   if (accepted) {
     if (after.ahead > before.ahead) {
       ROS_WARN_THROTTLE(5.0, "%s: sample stamped %.0f ms ahead of its arrival, beyond the stream's "
@@ -262,8 +266,8 @@ void OnlineRecorder::syncLoop() {
       }
     }
     emit(std::move(matches), decided_after_ns);
-    // Woken by each arriving sample (a decision follows its arrival at once: the live packets'
-    // latency), else every kSyncPeriod (deadlines).
+    // Woken by each arriving sample that may decide a reference (a decision follows its arrival
+    // at once: the live packets' latency), else every kSyncPeriod (deadlines).
     std::unique_lock<std::mutex> wake_lock(sync_wake_mutex_);
     sync_wake_.wait_for(wake_lock, kSyncPeriod, [this] { return sample_arrived_; });
     sample_arrived_ = false;

@@ -3,6 +3,10 @@
 // ^ = the sample the policy must pick.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cstdint>
+#include <vector>
+
 #include "surgsync/online/nearest_sync_policy.h"
 #include "surgsync/recorder/time_units.h"
 
@@ -385,4 +389,56 @@ TEST(NearestSyncPolicy, AheadSampleIsStillTheNearestWhereItIsTheClosest) {
   ASSERT_EQ(matches.size(), 1u);
   EXPECT_EQ(matches[0].samples[1]->payload, -1);
   EXPECT_EQ(policy.stats().streams[1].ahead, 1u);
+}
+
+// ref:    R...........|        (60 Hz references, tolerance 10 ms)
+// a:      aaaaaaaaaaaaa^       1 kHz; only the first sample past the window (^) can decide R
+// c:      .....c.....c.....    held, 5 ms heartbeat: the first one after R can
+// Invariant: after an add that mayDecide() calls idle, process() decides nothing (before any
+// deadline); processing only after the adds it flags gives the same packets as after every add.
+TEST(NearestSyncPolicy, MayDecideFlagsEverySampleThatCanDecide) {
+  auto make = [] {
+    return Policy({{"left", true, StreamMode::kNearest, msToNs(10)},
+                   {"a", true, StreamMode::kNearest, msToNs(10)},
+                   {"contact", true, StreamMode::kHeld, msToNs(200)}},
+                  msToNs(1000), msToNs(10000));  // deadlines far away: only samples decide
+  };
+  Policy every = make();
+  Policy flagged = make();
+  std::vector<int64_t> from_every;
+  std::vector<int64_t> from_flagged;
+  size_t idle_adds = 0;
+  uint32_t lcg = 12345;
+  auto jitter_ms = [&lcg] {  // arrival jitter 0..7 ms: the camera arrives after some kinematics
+    lcg = lcg * 1664525u + 1013904223u;
+    return static_cast<double>(lcg >> 29);
+  };
+  struct Arrival {
+    double arrive_ms;
+    size_t stream;
+    double stamp_ms;
+  };
+  std::vector<Arrival> arrivals;
+  for (int k = 0; k < 2000; ++k) arrivals.push_back({k + 0.1, 1, static_cast<double>(k)});
+  for (int k = 0; k < 400; ++k) arrivals.push_back({k * 5.0 + 0.2, 2, k * 5.0});
+  for (int k = 1; k < 100; ++k) arrivals.push_back({k * 16.667 + jitter_ms(), 0, k * 16.667});
+  std::stable_sort(arrivals.begin(), arrivals.end(),
+                   [](const Arrival& x, const Arrival& y) { return x.arrive_ms < y.arrive_ms; });
+  for (const Arrival& a : arrivals) {
+    const int64_t stamp_ns = at(a.stamp_ms);
+    const int64_t now_ns = at(a.arrive_ms);
+    ASSERT_TRUE(every.add(a.stream, stamp_ns, 0));
+    for (const auto& m : every.process(now_ns)) from_every.push_back(m.reference_ns);
+    ASSERT_TRUE(flagged.add(a.stream, stamp_ns, 0));
+    if (flagged.mayDecide(a.stream, stamp_ns)) {
+      for (const auto& m : flagged.process(now_ns)) from_flagged.push_back(m.reference_ns);
+    } else {
+      ++idle_adds;
+      ASSERT_TRUE(flagged.process(now_ns).empty()) << "an unflagged sample decided, stream "
+                                                   << a.stream << " at " << a.stamp_ms << " ms";
+    }
+  }
+  EXPECT_EQ(from_flagged, from_every);
+  EXPECT_GE(from_every.size(), 97u);
+  EXPECT_GT(idle_adds, arrivals.size() * 8 / 10);  // most samples need no decision
 }

@@ -136,6 +136,19 @@ class NearestSyncPolicy {
   size_t buffered(size_t stream) const { return buffers_.at(stream).size(); }
   size_t pendingReferences() const { return buffers_[0].size(); }
 
+  // Whether the sample of `stream` stamped `stamp_ns`, just added, can let process() decide
+  // something before the next deadline: a reference, or a sample past the oldest pending
+  // reference's window on its stream. Any other sample only waits in its buffer, so a caller may
+  // skip process() for it (24 kinematic topics at 1 kHz would otherwise wake the matching thread
+  // 24,000 times a second for the few samples that close a window); deadlines need its own tick.
+  bool mayDecide(size_t stream, int64_t stamp_ns) const {
+    if (stream == 0) return true;
+    if (buffers_[0].empty()) return false;
+    const SyncStreamOptions& o = options_.at(stream);
+    const int64_t ref_ns = buffers_[0].front().stamp_ns;
+    return stamp_ns > (o.mode == StreamMode::kHeld ? ref_ns : ref_ns + o.tolerance_ns);
+  }
+
   // Adds one sample (any arrival order) received at `receive_ns` (0: unknown, no clock-jump
   // check). Returns false when it is rejected: zero stamp, duplicate stamp, clock jump, a
   // reference not newer than the last decided one, or a reference after the cut-off.

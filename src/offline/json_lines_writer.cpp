@@ -1,15 +1,10 @@
 #include "surgsync/offline/json_lines_writer.h"
 
-#include "surgsync/offline/posix_file.h"
 #include "surgsync/recorder/file_io.h"
-
-#include <fcntl.h>
-#include <unistd.h>
 
 #include <cerrno>
 #include <cstring>
 #include <fstream>
-#include <sstream>
 #include <stdexcept>
 
 namespace surgsync {

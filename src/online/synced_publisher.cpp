@@ -4,6 +4,8 @@
 #include "surgsync/online/synced_frame.h"
 #include "surgsync/recorder/time_units.h"
 
+#include "online_recorder_internal.h"  // nowNs
+
 namespace surgsync {
 namespace online {
 
@@ -40,10 +42,10 @@ void SyncedPublisher::run() {
       ++without_subscriber_;
       continue;
     }
-    const int64_t taken_ns = static_cast<int64_t>(ros::Time::now().toNSec());
+    const int64_t taken_ns = detail::nowNs();
     SyncedFramePtr frame = toSyncedFrame(item->packet, streams_, arms_);
     publisher_.publish(SyncedFrameConstPtr(frame));
-    const int64_t now_ns = static_cast<int64_t>(ros::Time::now().toNSec());
+    const int64_t now_ns = detail::nowNs();
     std::lock_guard<std::mutex> lock(mutex_);
     ++published_;
     latency_ms_.push_back(recorder::nsToMs(now_ns - item->decided_after_ns));

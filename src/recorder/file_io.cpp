@@ -13,24 +13,6 @@ namespace fs = std::filesystem;
 namespace surgsync {
 namespace recorder {
 
-namespace {
-bool writeThroughTemporary(const std::string& path, const void* data, size_t size, std::string* error,
-                           WrittenFiles* written, bool durable);
-}  // namespace
-
-bool writeFileAtomic(const std::string& path, const std::string& content, std::string* error) {
-  return writeThroughTemporary(path, content.data(), content.size(), error, nullptr, false);
-}
-
-bool writeFileAtomic(const std::string& path, const void* data, size_t size, std::string* error,
-                     WrittenFiles* written) {
-  return writeThroughTemporary(path, data, size, error, written, false);
-}
-
-bool writeFileDurable(const std::string& path, const std::string& content, std::string* error) {
-  return writeThroughTemporary(path, content.data(), content.size(), error, nullptr, true);
-}
-
 WrittenFiles::~WrittenFiles() {
   for (int fd : pending_) drop(fd);
 }
@@ -99,6 +81,19 @@ bool writeThroughTemporary(const std::string& path, const void* data, size_t siz
 }
 
 }  // namespace
+
+bool writeFileAtomic(const std::string& path, const std::string& content, std::string* error) {
+  return writeThroughTemporary(path, content.data(), content.size(), error, nullptr, false);
+}
+
+bool writeFileAtomic(const std::string& path, const void* data, size_t size, std::string* error,
+                     WrittenFiles* written) {
+  return writeThroughTemporary(path, data, size, error, written, false);
+}
+
+bool writeFileDurable(const std::string& path, const std::string& content, std::string* error) {
+  return writeThroughTemporary(path, content.data(), content.size(), error, nullptr, true);
+}
 
 bool isDiskFullError(const std::string& error) {
   return error.find(std::strerror(ENOSPC)) != std::string::npos ||

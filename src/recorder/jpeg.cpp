@@ -142,10 +142,6 @@ const char* decodeInto(const uint8_t* data, size_t size, JpegDecodeMethod method
   return nullptr;
 }
 
-}  // namespace
-
-namespace {
-
 bool decodeCompressed(const ImageFrame& frame, JpegDecodeMethod method, bool rgb_order, cv::Mat* out,
                       std::string* error) {
   // Reuse out's buffer only when it owns it alone (never write into a message's pixels).

@@ -18,19 +18,16 @@ import numpy as np
 
 from .clip.calibration import CameraCalibration, dump_camera_yaml, stereo_params_dict
 from .clip.io import atomic_write_json, atomic_write_text
+from .clip.schema import stamp_to_dict
 from .clip.writer import next_clip_dir
 from .rawlog import KinMessageType, encode_kin_log_header, encode_kin_records
+from .units import ns_to_s
 
 RAW_DATASET = "offline_raw"
 RAW_FOLDERS = ("kin", "meta", "camera_info", "camera_calibration", "hand_eye_calibration")
 JPEG_END_OF_IMAGE = b"\xff\xd9"
 # Records are handed to the kernel in batches of this many bytes (the logger: every 100 ms).
 KIN_FLUSH_BYTES = 1 << 20
-
-
-def stamp_json(stamp_ns: int) -> Dict[str, int]:
-    sec, nsec = divmod(int(stamp_ns), 1_000_000_000)
-    return {"sec": sec, "nsec": nsec}
 
 
 def jpeg_length_to_end_of_image(data: bytes) -> int:
@@ -57,7 +54,7 @@ def rate_hz(count: int, first_ns: int, last_ns: int) -> float:
     """(n - 1) intervals over last - first, as the logger's report."""
     if count < 2 or last_ns <= first_ns:
         return 0.0
-    return (count - 1) / ((last_ns - first_ns) / 1e9)
+    return (count - 1) / ns_to_s(last_ns - first_ns)
 
 
 class KinLogWriter:
@@ -194,7 +191,7 @@ class RawLogWriter:
 
     def write_start_files(self, start_ns: int, meta_data: dict, config: dict) -> None:
         atomic_write_json(self.meta("streams.json"), self.manifest)
-        atomic_write_json(self.meta("start_times.json"), {"recording": stamp_json(start_ns)})
+        atomic_write_json(self.meta("start_times.json"), {"recording": stamp_to_dict(start_ns)})
         atomic_write_json(self.meta("meta_data.json"), meta_data)
         atomic_write_json(self.meta("config.json"), config)
 
@@ -244,10 +241,10 @@ class RawLogWriter:
             return
         starts = json.loads(self.meta("start_times.json").read_text())
         starts["streams"] = {}
-        ends = {"recording": stamp_json(end_ns), "streams": {}}
+        ends = {"recording": stamp_to_dict(end_ns), "streams": {}}
         for stream_id, first, last in self.stream_spans():
-            starts["streams"][stream_id] = stamp_json(first)
-            ends["streams"][stream_id] = stamp_json(last)
+            starts["streams"][stream_id] = stamp_to_dict(first)
+            ends["streams"][stream_id] = stamp_to_dict(last)
         atomic_write_json(self.meta("start_times.json"), starts)
         atomic_write_json(self.meta("end_times.json"), ends)
 

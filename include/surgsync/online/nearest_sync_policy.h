@@ -144,9 +144,7 @@ class NearestSyncPolicy {
   bool mayDecide(size_t stream, int64_t stamp_ns) const {
     if (stream == 0) return true;
     if (buffers_[0].empty()) return false;
-    const SyncStreamOptions& o = options_.at(stream);
-    const int64_t ref_ns = buffers_[0].front().stamp_ns;
-    return stamp_ns > (o.mode == StreamMode::kHeld ? ref_ns : ref_ns + o.tolerance_ns);
+    return stamp_ns > windowEndNs(stream, buffers_[0].front().stamp_ns);
   }
 
   // Adds one sample (any arrival order) received at `receive_ns` (0: unknown, no clock-jump
@@ -229,6 +227,14 @@ class NearestSyncPolicy {
     size_t index = 0;
   };
 
+  // The stamp past which a sample of `stream` shows that nothing closer to `ref_ns` can come.
+  // Held: any later sample ends the state sought. Nearest: a sample past the window (the buffer
+  // is sorted, so the newest one tells).
+  int64_t windowEndNs(size_t stream, int64_t ref_ns) const {
+    const SyncStreamOptions& o = options_[stream];
+    return o.mode == StreamMode::kHeld ? ref_ns : ref_ns + o.tolerance_ns;
+  }
+
   Choice choose(size_t stream, int64_t ref_ns, int64_t now_ns, bool force) const {
     const SyncStreamOptions& o = options_[stream];
     const std::deque<Entry>& buffer = buffers_[stream];
@@ -239,9 +245,7 @@ class NearestSyncPolicy {
     const bool have_after = after != buffer.end();
     const bool have_before = after != buffer.begin();
     const bool held = o.mode == StreamMode::kHeld;
-    // Held: any later sample ends the state sought. Nearest: a sample past the window (the buffer
-    // is sorted, so the newest one tells).
-    const int64_t window_end_ns = held ? ref_ns : ref_ns + o.tolerance_ns;
+    const int64_t window_end_ns = windowEndNs(stream, ref_ns);
     const bool seen_past_window = onTimePastWindow(buffer, window_end_ns);
     const bool deadline_passed = now_ns >= window_end_ns + arrival_wait_ns_;
     if (!seen_past_window && !force && !deadline_passed) return c;  // kWait

@@ -5,7 +5,12 @@
 set -euo pipefail
 source "$(dirname "$0")/common.sh"
 list="${SURGSYNC_ROOT}/deps/debian-packages.txt"
-mapfile -t pkgs < <(grep -v -e '^\s*#' -e '^\s*$' "$list")
+# The "learned" group (torch and friends, the last in the list) is optional: SURGSYNC_WITHOUT_LEARNED=1
+# leaves it out on a machine where its 1 GB is not wanted; the tests that need it then skip.
+mapfile -t pkgs < <(awk -v skip="${SURGSYNC_WITHOUT_LEARNED:-0}" '
+  /^# --- learned/ { learned = 1 }
+  /^\s*#/ || /^\s*$/ { next }
+  !(learned && skip == "1") { print }' "$list")
 missing=()
 for p in "${pkgs[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -20,7 +20,7 @@ import yaml
 
 REPO = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "src"))
-from surgsync.rawlog import read_timetable  # noqa: E402
+from surgsync.rawlog.reader import read_timetable  # noqa: E402
 from surgsync.sim.publish_log import read_publish_log  # noqa: E402
 
 LAUNCH = {"online": "record_online.launch", "offline": "record_offline.launch"}

@@ -28,7 +28,7 @@ sleep 2  # publish logs are flushed once a second
 raw="${work}/data/offline_raw/0"
 python3 - "${raw}" "${work}/camera_publish.bin" <<'PY'
 import json, sys
-from surgsync import rawlog
+from surgsync.rawlog import reader as rawlog
 from surgsync.sim.publish_log import read_publish_log
 raw, published = sys.argv[1], read_publish_log(sys.argv[2])
 report = json.load(open(f"{raw}/meta/recording_report.json"))

@@ -11,7 +11,7 @@ from tqdm import tqdm
 
 from surgsync.clip.errors import ClipError
 from surgsync.detached_match import INTERPOLATIONS, MatchError, MatchOptions, run_match
-from surgsync.rawlog import RawLogError
+from surgsync.rawlog.reader import RawLogError
 
 
 def parse_args(argv):

@@ -40,8 +40,8 @@ from .clip import schema
 from .clip.errors import ClipError
 from .clip.io import atomic_write_json
 from .clip.writer import ClipWriter, next_clip_dir
-from .raw_recording import CameraStream, KinStream, RawRecording, read_mjpeg_frame
-from .rawlog import KinMessageType, RawLogError
+from .rawlog.recording import CameraStream, KinStream, RawRecording, read_mjpeg_frame
+from .rawlog.reader import KinMessageType, RawLogError
 
 OFFLINE_DATASET = "offline_data"
 SOURCE_FILE = "match_source.json"

@@ -11,10 +11,10 @@ import pathlib
 import cv2
 import numpy as np
 
-from surgsync import rawlog
+from surgsync.rawlog import reader as rawlog
 from surgsync.clip.calibration import CameraCalibration, dump_camera_yaml
-from surgsync.rawlog import KinMessageType
-from surgsync.rawlog_writer import MjpegVideoWriter
+from surgsync.rawlog.reader import KinMessageType
+from surgsync.rawlog.writer import MjpegVideoWriter
 
 T0_NS = 1_700_000_000_000_000_000
 WIDTH, HEIGHT = 32, 24

@@ -1,6 +1,6 @@
 """bag_to_raw.py (surgsync.bagimport) on small bags written here with the rosbag API: raw and
 compressed cameras, every kinematic message type, split bags, and the broken inputs (missing
-topics, .bag.active, truncated bag, no bag). The raw log is read back with surgsync.rawlog /
+topics, .bag.active, truncated bag, no bag). The raw log is read back with surgsync.rawlog.reader /
 RawRecording and the video reader, frame by frame and sample by sample, then matched."""
 import json
 import math
@@ -21,11 +21,11 @@ import rospy  # noqa: E402  (with rosbag: genpy's Time)
 from geometry_msgs.msg import PoseStamped, TransformStamped, TwistStamped  # noqa: E402
 from sensor_msgs.msg import CameraInfo, CompressedImage, Image, JointState, Joy  # noqa: E402
 
-from surgsync import rawlog  # noqa: E402
+from surgsync.rawlog import reader as rawlog  # noqa: E402
 from surgsync.bagimport import cli  # noqa: E402
 from surgsync.clip import errors, validate_clip  # noqa: E402
 from surgsync.detached_match import MatchOptions, run_match  # noqa: E402
-from surgsync.raw_recording import RawRecording, read_mjpeg_frame  # noqa: E402
+from surgsync.rawlog.recording import RawRecording, read_mjpeg_frame  # noqa: E402
 
 T0_NS = 1_700_000_000_000_000_000
 WIDTH, HEIGHT = 48, 32

@@ -12,10 +12,11 @@ import numpy as np
 import pytest
 
 import raw_log_factory as factory
-from surgsync import detached_match, rawlog
+from surgsync import detached_match
+from surgsync.rawlog import reader as rawlog
 from surgsync.clip import RawClip, errors, validate_clip
 from surgsync.detached_match import MatchError, MatchOptions, run_match
-from surgsync.rawlog import RawLogError
+from surgsync.rawlog.reader import RawLogError
 
 
 def _run(raw, root, **kwargs):

@@ -1,7 +1,7 @@
-"""Fuzzing the offline raw-log readers (surgsync.rawlog, surgsync.raw_recording) with hypothesis.
+"""Fuzzing the offline raw-log readers (surgsync.rawlog.reader, surgsync.rawlog.recording) with hypothesis.
 
 A raw log on a lab disk can be anything after a crash, a full disk or a bad copy. The readers'
-contract (surgsync/rawlog.py): return checked data, or raise RawLogError with a message naming the
+contract (surgsync/rawlog/reader.py): return checked data, or raise RawLogError with a message naming the
 file. So for every input the only exception allowed is RawLogError, and data that is returned must
 be self-consistent. Examples are derandomized (the same cases on every run) and nothing is stored
 in a hypothesis database.
@@ -17,9 +17,9 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import raw_log_factory
-from surgsync import rawlog
-from surgsync.raw_recording import RawRecording
-from surgsync.rawlog import KinMessageType, RawLogError
+from surgsync.rawlog import reader as rawlog
+from surgsync.rawlog.recording import RawRecording
+from surgsync.rawlog.reader import KinMessageType, RawLogError
 
 WORK = pathlib.Path(tempfile.mkdtemp(prefix="surgsync_fuzz_"))
 hypothesis.configuration.set_hypothesis_home_dir(str(WORK / "hypothesis"))  # not .hypothesis/ in the repo

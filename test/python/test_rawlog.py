@@ -1,11 +1,11 @@
-"""surgsync.rawlog: kinematic log and timetable readers on synthetic files, incl. crash damage."""
+"""surgsync.rawlog.reader: kinematic log and timetable readers on synthetic files, incl. crash damage."""
 import json
 
 import numpy as np
 import pytest
 
-from surgsync import rawlog
-from surgsync.rawlog import KinMessageType, RawLogError
+from surgsync.rawlog import reader as rawlog
+from surgsync.rawlog.reader import KinMessageType, RawLogError
 
 
 def _joint_log(n=5, joints=6, topic="/PSM1/measured_js"):

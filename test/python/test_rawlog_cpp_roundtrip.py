@@ -1,4 +1,4 @@
-"""C++ RawKinematicsWriter -> Python surgsync.rawlog: the gtest writes, this test reads.
+"""C++ RawKinematicsWriter -> Python surgsync.rawlog.reader: the gtest writes, this test reads.
 
 Runs the built gtest binary (test_raw_logger_lib) with SURGSYNC_KINLOG_OUT pointing here; the
 binary exists whenever the workspace is built (make test builds it before pytest runs). Without it
@@ -10,7 +10,7 @@ import subprocess
 import numpy as np
 
 from conftest import workspace_binary
-from surgsync import rawlog
+from surgsync.rawlog import reader as rawlog
 
 
 def test_python_reads_what_cpp_wrote(tmp_path):

@@ -17,7 +17,8 @@ import pytest
 
 import clip_factory
 import raw_log_factory
-from surgsync import dataset, rawlog, sync_report
+from surgsync import dataset, sync_report
+from surgsync.rawlog import reader as rawlog
 from surgsync.clip import errors, validate_clip
 
 REPO = pathlib.Path(__file__).resolve().parents[2]

@@ -29,7 +29,7 @@ from sensor_msgs.msg import Image
 from surgsync.bagimport.streams import Selection, recorded_topics, stream_table
 from surgsync.clip import errors, validate_clip
 from surgsync.detached_match import DEFAULT_KINEMATIC_MAX_GAP_MS
-from surgsync.raw_recording import RawRecording
+from surgsync.rawlog.recording import RawRecording
 from surgsync.sim import arm_state, decode_capture_time_ns
 from surgsync.sim.publish_log import read_publish_log
 

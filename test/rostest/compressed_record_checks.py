@@ -6,7 +6,7 @@ the compressed topics (every published frame's bytes by stamp), then runs raw_lo
 and online_recorder with ~image_transport compressed for record_s seconds. Asserted:
 - raw log: every frame published in the recorded span is in the timetable, none dropped; the JPEG
   stored for each stamp is byte for byte the one published with that stamp (and the one of its
-  loop frame); the Python reader (surgsync.raw_recording) reads it;
+  loop frame); the Python reader (surgsync.rawlog.recording) reads it;
 - online clip: valid; every PNG decodes to exactly the pixels of the published JPEG of its stamp;
 - ground truth: the time code of every stored frame is the pixel time camera_sim logged for that
   stamp, and the publish log's true capture time is consistent with the stamp (capture + latency
@@ -30,7 +30,7 @@ from sensor_msgs.msg import CompressedImage
 
 from surgsync.clip import errors, validate_clip
 from surgsync.clip.reader import RawClip
-from surgsync.raw_recording import RawRecording, read_mjpeg_frame
+from surgsync.rawlog.recording import RawRecording, read_mjpeg_frame
 from surgsync.sim import decode_capture_time_ns
 from surgsync.sim.publish_log import read_publish_log
 

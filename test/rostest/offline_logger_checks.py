@@ -26,9 +26,9 @@ from catkin.find_in_workspaces import find_in_workspaces
 from sensor_msgs.msg import Image
 from std_srvs.srv import Trigger
 
-from surgsync import rawlog
+from surgsync.rawlog import reader as rawlog
 from surgsync.clip import errors, validate_clip
-from surgsync.raw_recording import RawRecording
+from surgsync.rawlog.recording import RawRecording
 from surgsync.sim import arm_state, decode_capture_time_ns
 from surgsync.sim.publish_log import read_publish_log
 

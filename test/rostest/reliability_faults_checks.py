@@ -41,7 +41,7 @@ import rospy
 from geometry_msgs.msg import PoseStamped, TwistStamped
 from sensor_msgs.msg import CameraInfo, JointState
 
-from surgsync import rawlog
+from surgsync.rawlog import reader as rawlog
 from surgsync.clip import RawClip, errors, validate_clip
 from surgsync.clip.schema import KINEMATIC_TOPICS
 from surgsync.sim.publish_log import read_publish_log
@@ -692,7 +692,7 @@ class OfflineChecks(CaseChecks):
 
     def test_detached_match_skips_bad_samples_with_a_note(self):
         """One out-of-order or duplicated dVRK stamp, or one clock jump, must not make the raw log
-        unmatchable: such samples are dropped with a note (surgsync.raw_recording)."""
+        unmatchable: such samples are dropped with a note (surgsync.rawlog.recording)."""
         self.assertEqual(self.r.match.returncode, 0, self.r.match.stderr)
         self.assertIn("ECM_measured_js.bin: ", self.r.match.stderr)
         self.assertIn("stamped more than 500 ms ahead of their arrival", self.r.match.stderr)

@@ -22,7 +22,7 @@ import rospy
 from sensor_msgs.msg import Image
 
 from reliability_common import REPO, output_dirs, peak_rss_mb, rosrun_counting_skips, start_recorder
-from surgsync import rawlog
+from surgsync.rawlog import reader as rawlog
 from surgsync.clip import RawClip, errors, schema, validate_clip
 
 ARGS = None

@@ -13,7 +13,7 @@ import sys
 from typing import Dict, List, Optional
 
 from ..params import ParamError, load_defaults
-from ..rawlog import RawLogError
+from ..rawlog.reader import RawLogError
 from .convert import ImportOptions, convert_bags
 from .errors import BagImportError
 

@@ -14,7 +14,7 @@ from typing import Callable, Dict, List, Optional, Sequence
 
 from ..clip import schema
 from ..clip.io import atomic_write_json
-from ..rawlog_writer import RawLogWriter, estimate_missing_frames, rate_hz
+from ..rawlog.writer import RawLogWriter, estimate_missing_frames, rate_hz
 from . import bags as bagio
 from . import messages
 from .errors import BagImportError

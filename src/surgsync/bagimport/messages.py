@@ -13,7 +13,7 @@ import cv2
 import numpy as np
 
 from ..clip.calibration import CameraCalibration
-from ..rawlog_writer import jpeg_length_to_end_of_image
+from ..rawlog.writer import jpeg_length_to_end_of_image
 
 JPEG_START_OF_IMAGE = b"\xff\xd8"
 # Start-of-frame markers (baseline, extended, progressive, lossless...): they carry the image size.

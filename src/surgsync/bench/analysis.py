@@ -13,7 +13,7 @@ import numpy as np
 from ..clip import ClipError, RawClip
 from ..clip.io import read_json
 from ..clip import schema
-from ..raw_recording import RawRecording
+from ..rawlog.recording import RawRecording
 from ..sim.publish_log import FrameTruthError, PublishLog, read_publish_log
 from ..sync_report import ClipStamps, read_clip_stamps, report_for
 from . import metrics

@@ -12,7 +12,7 @@ import time
 from typing import Any, Callable, Dict, List, Mapping, Optional, Sequence
 
 from ..clip.io import atomic_write_bytes, read_json
-from ..raw_recording import RawRecording
+from ..rawlog.recording import RawRecording
 from . import analysis, codec_bench, report, stages
 from .errors import BenchError
 from .runner import (ROSBAG_RECORD, ScenarioRuns, load_average, read_bag_stamps, run_detached_match, run_scenario)

@@ -16,7 +16,7 @@ from typing import Dict, List, Mapping, Optional
 import cv2
 import numpy as np
 
-from .rawlog import KinLog, RawLogError, Timetable, first_non_monotonic, read_kin_log, read_timetable
+from .reader import KinLog, RawLogError, Timetable, first_non_monotonic, read_kin_log, read_timetable
 
 STREAMS_FILE = "meta/streams.json"
 REPORT_FILE = "meta/recording_report.json"

@@ -1,8 +1,8 @@
 """Writer of the offline raw log (docs/raw_log_format.md): the C++ raw_logger's Python twin.
 
 The one Python writer of the format: bag_to_raw.py writes through it and the tests' synthetic raw
-logs (test/python/raw_log_factory.py) use its video writer. Readers: surgsync.rawlog and
-surgsync.raw_recording. Files are written as the logger writes them: kinematic logs created at
+logs (test/python/raw_log_factory.py) use its video writer. Readers: surgsync.rawlog.reader and
+surgsync.rawlog.recording. Files are written as the logger writes them: kinematic logs created at
 their first sample, videos as concatenated JPEGs with a JSON-lines timetable (rewritten as the
 documented list on close), meta files atomically.
 """
@@ -16,12 +16,12 @@ from typing import Dict, List, Optional, Sequence
 
 import numpy as np
 
-from .clip.calibration import CameraCalibration, dump_camera_yaml, stereo_params_dict
-from .clip.io import atomic_write_json, atomic_write_text
-from .clip.schema import stamp_to_dict
-from .clip.writer import next_clip_dir
-from .rawlog import KinMessageType, encode_kin_log_header, encode_kin_records
-from .units import ns_to_s
+from ..clip.calibration import CameraCalibration, dump_camera_yaml, stereo_params_dict
+from ..clip.io import atomic_write_json, atomic_write_text
+from ..clip.schema import stamp_to_dict
+from ..clip.writer import next_clip_dir
+from ..units import ns_to_s
+from .reader import KinMessageType, encode_kin_log_header, encode_kin_records
 
 RAW_DATASET = "offline_raw"
 RAW_FOLDERS = ("kin", "meta", "camera_info", "camera_calibration", "hand_eye_calibration")

@@ -39,21 +39,20 @@ class KinematicField(NamedTuple):
     component: str    # position, velocity, effort, orientation, linear, angular
     length: int
 
+    @property
+    def row(self) -> schema.KinematicTopic:
+        """The topic table's row of this field."""
+        return schema.KINEMATIC_TOPICS[self.topic]
+
 
 def kinematic_fields(arm: str) -> List[KinematicField]:
-    """Every field an arm's records have, derived from the schema's topic table."""
+    """Every field an arm's records have, derived from the topic table (clip/topics.py)."""
     fields = []
-    for topic in schema.KINEMATIC_TOPICS:
-        if topic.startswith("jaw"):
-            if arm in schema.PSM_ARMS:
-                fields.append(KinematicField(f"{topic}.position", topic, "position", 1))
-        elif topic.endswith("_js"):
-            fields += [KinematicField(f"{topic}.{c}", topic, c, schema.JOINT_COUNT[arm]) for c in schema.JOINT_FIELDS]
-        elif topic == "measured_cv":
-            fields += [KinematicField(f"{topic}.{c}", topic, c, 3) for c in schema.TWIST_FIELDS]
-        else:
-            fields += [KinematicField(f"{topic}.position", topic, "position", 3),
-                       KinematicField(f"{topic}.orientation", topic, "orientation", 4)]
+    for topic in schema.topics_of(arm):
+        # The clip keeps only the jaw's position (kinematic_record drops velocity and effort).
+        components = ("position",) if topic.block is schema.ArmBlock.JAW else topic.kind.fields
+        lengths = topic.group_lengths(arm)
+        fields += [KinematicField(f"{topic.name}.{c}", topic.name, c, lengths[c]) for c in components]
     return fields
 
 
@@ -76,9 +75,7 @@ def kinematic_values(record: Mapping[str, Any], fields: Sequence[KinematicField]
     """A parsed kinematic record (schema.parse_kinematic_record) as one structured value; NaN where absent."""
     value = np.full((), np.nan, dtype=kinematic_dtype(fields))
     for field in fields:
-        block, key, _ = schema.KINEMATIC_TOPICS[field.topic]
-        source = (record.get("jaw") or {}) if block == "jaw" else record["arm"].get(block, {})
-        numbers = (source.get(key) or {}).get(field.component)
+        numbers = (field.row.values_in(record) or {}).get(field.component)
         if numbers is not None and len(numbers) == field.length:
             value[field.name] = numbers
     return value

@@ -33,8 +33,8 @@ from surgsync.sim import ground_truth
 from surgsync.sim.publish_log import read_publish_log
 
 ARGS = None
-# KINEMATIC_TOPICS key -> dVRK topic suffix
-TOPIC_SUFFIX = {key: key.replace("local_", "local/").replace("jaw_", "jaw/") for key in KINEMATIC_TOPICS}
+# KINEMATIC_TOPICS key -> dVRK topic suffix (from the topic table, clip/topics.py)
+TOPIC_SUFFIX = {key: row.suffix for key, row in KINEMATIC_TOPICS.items()}
 
 
 def wait_for_finished_clip(data_root: pathlib.Path, started_wall_s: float, timeout_s: float) -> pathlib.Path:

@@ -37,12 +37,12 @@ RETIME_FILE = "sync_audit_retime.json"
 def _topic_block(record: Any, topic: str) -> Optional[dict]:
     """The dict holding ``topic``'s values in a raw kinematic file (jaw beside or inside ``arm``)."""
     element = record[0]
-    block, key, _ = schema.KINEMATIC_TOPICS[topic]
-    if block == "jaw":
+    row = schema.KINEMATIC_TOPICS[topic]
+    if row.block is schema.ArmBlock.JAW:
         container = element.get("jaw", element["arm"].get("jaw"))
     else:
-        container = element["arm"].get(block)
-    value = container.get(key) if isinstance(container, dict) else None
+        container = element["arm"].get(row.block.value)
+    value = container.get(row.json_key) if isinstance(container, dict) else None
     return value if isinstance(value, dict) else None
 
 
@@ -175,9 +175,9 @@ def write_retimed(clip_path, lags_ms: Mapping[str, float], data_root) -> pathlib
                 if key in raw and camera in lag_ns:
                     time_syn[key] = schema.stamp_to_dict(stamps[index]["images"][camera] - lag_ns[camera])
             for (arm, topic) in brackets:
-                block, _, stamp_key = schema.KINEMATIC_TOPICS[topic]
+                row = schema.KINEMATIC_TOPICS[topic]
                 arm_stamps = time_syn.setdefault("Kinematics_set_1", {}).setdefault(arm, {})
-                arm_stamps.setdefault(block, {})[stamp_key] = schema.stamp_to_dict(corrected_ns)
+                arm_stamps.setdefault(row.block.value, {})[row.stamp_key] = schema.stamp_to_dict(corrected_ns)
             time_syn[ORIGINAL_KEY] = {
                 "source_frame": index, "lag_ms": {camera: float(v) for camera, v in lags_ms.items()},
                 "original": {key: raw[key] for key in list(schema.IMAGE_STAMP_KEYS.values()) + ["Kinematics_set_1"]

@@ -12,6 +12,8 @@ import math
 from typing import Any, Dict, Iterable, Mapping, Optional, Sequence, Tuple
 
 from .errors import ClipFormatError
+from .topics import (CAMERAS, CAMERAS_BY_NAME, KINEMATIC_TABLE, KINEMATIC_TOPICS, JOINT_COUNT,  # noqa: F401
+                     ArmBlock, KinematicTopic, MessageKind, topics_of)
 from ..units import NS_PER_S
 
 #: Every stamp of a frame must lie this close to image_left_stamp (the toolbox stores int32 ns deltas).
@@ -21,7 +23,6 @@ REQUIRED_ARMS = ("ECM", "PSM1", "PSM2")
 PSM_ARMS = ("PSM1", "PSM2", "PSM3")
 ALL_ARMS = ("ECM", "PSM1", "PSM2", "PSM3")
 CONTACT_ARMS = ("PSM1", "PSM2")
-JOINT_COUNT = {"ECM": 4, "PSM1": 6, "PSM2": 6, "PSM3": 6}
 
 SKILL_LEVELS = ("Expert", "Intermediate", "Novice", "Others")
 CASE_TYPES = ("Clinical", "Ex-vivo", "Table-Top Phantom", "Digital Simulation",
@@ -57,9 +58,8 @@ class Variant(enum.Enum):
 
 def image_folder(stream: str, variant: Variant) -> str:
     """Folder of a camera stream: the side camera is image/side online and image/side1 offline."""
-    if stream == "side":
-        return "image/side" if variant is Variant.ONLINE else "image/side1"
-    return f"image/{stream}"
+    camera = CAMERAS_BY_NAME[stream]
+    return camera.online_folder if variant is Variant.ONLINE else camera.offline_folder
 
 
 def frame_folders(variant: Variant) -> Tuple[str, ...]:
@@ -93,21 +93,11 @@ def stamp_from_dict(stamp: Mapping[str, Any]) -> int:
 
 # --- kinematics -------------------------------------------------------------------------------
 
-#: Kinematic topic -> (block, key) in kinematic/<ARM>/<i>.json and its time_syn stamp key.
-#: One table: builders, parsers and time_syn all derive from it.
-KINEMATIC_TOPICS = {
-    "measured_js": ("measured_data", "measured_js", "measured_js_stamp"),
-    "measured_cp": ("measured_data", "measured_cp", "measured_cp_stamp"),
-    "measured_cv": ("measured_data", "measured_cv", "measured_cv_stamp"),
-    "local_measured_cp": ("measured_data", "local_measured_cp", "local_measured_cp_stamp"),
-    "setpoint_js": ("setpoint_data", "setpoint_js", "setpoint_js_stamp"),
-    "setpoint_cp": ("setpoint_data", "setpoint_cp", "setpoint_cp_stamp"),
-    "jaw_measured_js": ("jaw", "measured_data", "measured_stamp"),
-    "jaw_setpoint_js": ("jaw", "setpoint_data", "setpoint_stamp"),
-}
-JOINT_FIELDS = ("position", "velocity", "effort")
-POSE_FIELDS = ("position", "orientation")
-TWIST_FIELDS = ("linear", "angular")
+# The kinematic topics, their kinds and their places in the clip are the table of clip/topics.py
+# (KINEMATIC_TOPICS: clip key -> KinematicTopic); builders, parsers and time_syn all derive from it.
+JOINT_FIELDS = MessageKind.JOINT_STATE.fields
+POSE_FIELDS = MessageKind.POSE.fields
+TWIST_FIELDS = MessageKind.TWIST.fields
 
 
 def finite_list(values: Iterable[float], what: str, length: Optional[int] = None) -> list:
@@ -135,24 +125,20 @@ def kinematic_record(arm: str, topics: Mapping[str, Mapping[str, Sequence[float]
     """
     if arm not in ALL_ARMS:
         raise ClipFormatError(f"unknown arm {arm!r}; expected one of {ALL_ARMS}")
-    pose_len = {"position": 3, "orientation": 4}
-    arm_block: Dict[str, dict] = {"measured_data": {}, "setpoint_data": {}}
+    arm_block: Dict[str, dict] = {ArmBlock.MEASURED.value: {}, ArmBlock.SETPOINT.value: {}}
     jaw_block: Dict[str, dict] = {}
-    for topic, sample in topics.items():
-        if topic not in KINEMATIC_TOPICS:
-            raise ClipFormatError(f"unknown kinematic topic {topic!r}; expected one of {list(KINEMATIC_TOPICS)}")
-        block, key, _ = KINEMATIC_TOPICS[topic]
-        what = f"{arm}.{topic}"
-        if topic.endswith("_js"):
-            value = _fields(sample, JOINT_FIELDS, what, {})
-        elif topic == "measured_cv":
-            value = _fields(sample, TWIST_FIELDS, what, {"linear": 3, "angular": 3})
+    for name, sample in topics.items():
+        if name not in KINEMATIC_TOPICS:
+            raise ClipFormatError(f"unknown kinematic topic {name!r}; expected one of {list(KINEMATIC_TOPICS)}")
+        topic = KINEMATIC_TOPICS[name]
+        what = f"{arm}.{name}"
+        # Joint states take any joint count (a record may come from another dVRK setup).
+        lengths = {} if topic.kind is MessageKind.JOINT_STATE else topic.group_lengths(arm)
+        value = _fields(sample, topic.kind.fields, what, lengths)
+        if topic.block is ArmBlock.JAW:
+            jaw_block[topic.json_key] = {"position": value.get("position", [])}
         else:
-            value = _fields(sample, POSE_FIELDS, what, pose_len)
-        if block == "jaw":
-            jaw_block[key] = {"position": value.get("position", [])}
-        else:
-            arm_block[block][key] = value
+            arm_block[topic.block.value][topic.json_key] = value
     measured = arm_block["measured_data"]
     if "measured_cp" in measured and "measured_cv" in measured:
         cv = measured["measured_cv"]
@@ -184,7 +170,7 @@ def parse_kinematic_record(obj: Any) -> Dict[str, Any]:
 
 # --- time_syn ---------------------------------------------------------------------------------
 
-IMAGE_STAMP_KEYS = {"left": "image_left_stamp", "right": "image_right_stamp", "side": "side_image_1_stamp"}
+IMAGE_STAMP_KEYS = {camera.name: camera.stamp_key for camera in CAMERAS}
 
 
 def time_syn_record(image_stamps_ns: Mapping[str, int],
@@ -214,9 +200,9 @@ def time_syn_record(image_stamps_ns: Mapping[str, int],
     kin: Dict[str, dict] = {}
     for arm, stamps in kinematic_stamps_ns.items():
         arm_stamps: Dict[str, dict] = {}
-        for topic, stamp_ns in stamps.items():
-            block, _, key = KINEMATIC_TOPICS[topic]
-            arm_stamps.setdefault(block, {})[key] = checked(stamp_ns, f"{arm}.{topic}")
+        for name, stamp_ns in stamps.items():
+            topic = KINEMATIC_TOPICS[name]
+            arm_stamps.setdefault(topic.block.value, {})[topic.stamp_key] = checked(stamp_ns, f"{arm}.{name}")
         kin[arm] = arm_stamps
     record["Kinematics_set_1"] = kin
     if extra:
@@ -238,9 +224,10 @@ def parse_time_syn(obj: Mapping[str, Any]) -> Dict[str, Any]:
     for arm, blocks in arms.items():
         if not isinstance(blocks, Mapping) or not all(isinstance(b, Mapping) for b in blocks.values()):
             raise ClipFormatError(f"time_syn: Kinematics_set_1.{arm} must be an object of stamp blocks")
-        for topic, (block, _, key) in KINEMATIC_TOPICS.items():
-            if key in blocks.get(block, {}):
-                kinematics.setdefault(arm, {})[topic] = stamp_from_dict(blocks[block][key])
+        for topic in KINEMATIC_TABLE:
+            block = blocks.get(topic.block.value, {})
+            if topic.stamp_key in block:
+                kinematics.setdefault(arm, {})[topic.name] = stamp_from_dict(block[topic.stamp_key])
     return {"images": images, "kinematics": kinematics}
 
 

@@ -20,15 +20,16 @@ STATE_SOURCES = (("measured_js", "position"), ("measured_cp", "position"), ("mea
 ACTION_SOURCES = (("setpoint_js", "position"), ("setpoint_cp", "position"), ("setpoint_cp", "orientation"),
                   ("jaw_setpoint_js", "position"))
 #: Element labels of Cartesian components (joints are numbered).
-COMPONENT_LABELS = {("cp", "position"): ("x", "y", "z"), ("cp", "orientation"): ("qx", "qy", "qz", "qw")}
+COMPONENT_LABELS = {(schema.MessageKind.POSE, "position"): ("x", "y", "z"),
+                    (schema.MessageKind.POSE, "orientation"): ("qx", "qy", "qz", "qw")}
 
 
 def element_names(arm: str, field: KinematicField) -> List[str]:
     """LeRobot ``names`` of one field's elements: PSM1.measured_cp.position.x, PSM1.measured_js.position.0."""
     base = f"{arm}.{field.name}"
-    if field.topic.startswith("jaw"):
+    if field.row.block is schema.ArmBlock.JAW:
         return [base]
-    labels = COMPONENT_LABELS.get((field.topic.rsplit("_", 1)[-1], field.component))
+    labels = COMPONENT_LABELS.get((field.row.kind, field.component))
     return [f"{base}.{label}" for label in (labels or range(field.length))]
 
 

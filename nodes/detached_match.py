@@ -99,9 +99,10 @@ def main(argv=None) -> int:
     for line in report["cut"]:
         print(f"detached_match: cut: {line}")
     overall = report["latency_ms"]["all_topics"]
-    print(f"detached_match: latency |stamp - reference| {overall['mean']:.3f} ± {overall['std']:.3f} ms "
-          f"(median {overall['median']:.3f}, p99 {overall['p99']:.3f}, max {overall['max']:.3f}) over "
-          f"{overall['count']} matched samples; report: {result.clip_dir / 'match_report.json'}")
+    if overall["count"]:
+        print(f"detached_match: latency |stamp - reference| {overall['mean_ms']:.3f} ± {overall['std_ms']:.3f} ms "
+              f"(median {overall['median_ms']:.3f}, p99 {overall['p99_ms']:.3f}, max {overall['max_ms']:.3f}) "
+              f"over {overall['count']} matched samples; report: {result.clip_dir / 'match_report.json'}")
     return 0
 
 

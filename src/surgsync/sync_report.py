@@ -26,6 +26,7 @@ from .clip.errors import ClipError
 from .sim.publish_log import PublishLogError
 from .clip.io import atomic_write_bytes, read_json
 from .clip.order import index_gap_problem, stamp_order_problem
+from .latency.summary import latency_summary
 from .units import ns_to_ms, ns_to_s
 
 #: The recorder's own report at the clip root (drops, queue overflows); optional.
@@ -166,16 +167,6 @@ def read_clip_stamps(path, ground_truth: bool = True, camera_log=None) -> ClipSt
     problems = index_gap_problem(clip.indices) + stamp_order_problem(clip.indices, left)
     return ClipStamps(clip.variant.value, np.asarray(left, dtype=np.int64), offsets, truth, report, problems,
                       latency_ms, _audit_of(clip.path))
-
-
-def latency_summary(offsets_ns: Sequence[int]) -> Dict[str, float]:
-    """Summary of |offset| in ms: mean, std, median, p99, max, count."""
-    values_ms = np.abs(ns_to_ms(offsets_ns))
-    if values_ms.size == 0:
-        return {"count": 0}
-    return {"count": int(values_ms.size), "mean_ms": float(values_ms.mean()), "std_ms": float(values_ms.std()),
-            "median_ms": float(np.median(values_ms)), "p99_ms": float(np.percentile(values_ms, 99)),
-            "max_ms": float(values_ms.max())}
 
 
 def frequency_summary(left_ns: np.ndarray) -> Dict[str, Any]:

@@ -16,6 +16,7 @@ from surgsync import detached_match
 from surgsync.rawlog import reader as rawlog
 from surgsync.clip import RawClip, errors, validate_clip
 from surgsync.detached_match import MatchError, MatchOptions, run_match
+from surgsync.latency.summary import SUMMARY_KEYS
 from surgsync.rawlog.reader import RawLogError
 
 
@@ -118,8 +119,8 @@ def test_nearest_sample_without_interpolation(tmp_path):
     assert "interpolation" not in time_syn
     assert len(time_syn["k_closest_stamps"]["ECM"]["measured_js"]) == 3
     latency = result.report["latency_ms"]["per_topic"]["ECM/measured_js"]
-    assert latency["count"] == 3 * result.frames and latency["max"] <= 1.5
-    assert set(latency) == {"count", "mean", "std", "median", "p99", "max"}  # the online report's form
+    assert latency["count"] == 3 * result.frames and latency["max_ms"] <= 1.5
+    assert tuple(latency) == SUMMARY_KEYS  # the one latency summary of every report
     assert "left" not in result.report["latency_ms"]["per_topic"]
     assert "PSM1/contact" not in result.report["latency_ms"]["per_topic"]
     assert result.report["latency_ms"]["all_topics"]["count"] > latency["count"]
@@ -361,7 +362,7 @@ def test_bad_options_are_refused():
 
 def test_topic_fields_leave_out_missing_groups():
     values = np.array([1.0, 2.0, np.nan, np.nan])
-    fields = detached_match.topic_fields(detached_match.KinMessageType.JOINT_STATE, (2, 2, 0), values)
+    fields = detached_match.topic_fields(rawlog.KinMessageType.JOINT_STATE, (2, 2, 0), values)
     assert fields == {"position": [1.0, 2.0]}
     assert not math.isnan(sum(fields["position"]))
 

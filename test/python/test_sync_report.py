@@ -16,7 +16,8 @@ def test_latency_summary_is_of_absolute_offsets_in_ms():
     assert summary["mean_ms"] == pytest.approx(2.5) and summary["median_ms"] == pytest.approx(2.5)
     assert summary["std_ms"] == pytest.approx(np.std([1, 2, 3, 4])) and summary["max_ms"] == pytest.approx(4.0)
     assert summary["p99_ms"] == pytest.approx(np.percentile([1, 2, 3, 4], 99))
-    assert sync_report.latency_summary([]) == {"count": 0}
+    assert sync_report.latency_summary([]) == {"count": 0, "mean_ms": None, "std_ms": None, "median_ms": None,
+                                               "p99_ms": None, "max_ms": None}
 
 
 def test_frequency_counts_frames_per_complete_second():

@@ -12,7 +12,8 @@ from typing import Dict, Iterable, List, Mapping, Optional, Sequence, Tuple
 import numpy as np
 
 from .. import matching
-from ..sync_report import ClipStamps, latency_summary, ns_to_s
+from ..latency.summary import latency_summary
+from ..sync_report import ClipStamps, ns_to_s
 from .scenarios import camera_of
 
 #: Published records as surgsync.sim.publish_log writes them (fields stamp_ns, sample_ns, publish_wall_ns).

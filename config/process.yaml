@@ -2,7 +2,7 @@
 # Every stage parameter with its default; a --config file overrides any subset of these keys.
 # Outputs go to <clip>/preprocess/<stage>/; the raw clip files are never modified.
 
-stages: [rectify, reproject, depth, flow, quality]  # stages run when --stages is not given
+stages: [rectify, reproject, depth, flow, quality]  # stages run when --stages is not given (resize too: add it)
 workers: 2                   # frame worker processes; 1 runs every frame in the calling process
 max_tasks_per_worker: 200    # a worker process is replaced after this many frames (bounds memory)
 progress: true               # one tqdm progress bar per stage (on stderr)
@@ -13,12 +13,27 @@ rectify:
   interpolation: linear      # remap interpolation: nearest | linear | cubic | area | lanczos4
   png_compression: 1         # PNG compression level of the rectified images (0-9)
 
+resize:                      # any camera (mono clips, the side camera), independent of rectification
+  cameras: null              # cameras resized: some of [left, right, side]; null: every camera the clip has
+  scale: 0.5                 # size factor of each camera's own size, used when target_size is null
+  target_size: null          # [width, height] for every resized camera; null: scale
+  interpolation: area        # cv2.resize interpolation: nearest | linear | cubic | area | lanczos4
+  png_compression: 1         # PNG compression level of the resized images (0-9)
+
 reproject:
   arms: [PSM1, PSM2]         # PSMs projected; each needs <ARM>-registration-*.json in hand_eye_calibration/
-  cameras: [left, right]     # cameras the tips are projected into
-  image_space: raw           # raw: calibrated cameras with distortion; rectified: P1/P2 of the rectify stage
-  pose_topic: local_measured_cp  # kinematic pose of the tool tip in the PSM base frame (or measured_cp)
-  tip_offset_m: [0.0, 0.0, 0.0]  # projected point in the tip frame (e.g. back towards the yaw link)
+  cameras: [left, right]     # cameras the point is projected into
+  image_space: rectified     # rectified: P1/P2 of the rectify stage, heatmap times the rectified grey image
+                             #   (the paper); raw: the clip's calibrated cameras with distortion;
+                             #   resized: the resize stage's scaled cameras and images
+  pose_topic: local_measured_cp  # kinematic pose of the tool in the PSM base frame (or measured_cp)
+  point: yaw_link            # yaw_link: the tool-yaw link point of the arm's tool type (the paper's; the
+                             #   wrist-yaw joint origin, docs/toolbox.md); tip: pose origin + tip_offset_m
+  tool_types:                # per arm, the dVRK tool definition name (or SURGSYNC_SIM for simulator clips)
+    PSM1: LARGE_NEEDLE_DRIVER_400006
+    PSM2: LARGE_NEEDLE_DRIVER_400006
+    PSM3: LARGE_NEEDLE_DRIVER_400006
+  tip_offset_m: [0.0, 0.0, 0.0]  # with point: tip, the projected point in the reported tool frame
   sigma_px: [10.0, 10.0]     # heatmap sigma_x, sigma_y in pixels: G = exp(-(dx^2/sx^2 + dy^2/sy^2))
   min_depth_m: 0.001         # a tip nearer than this along the optical axis is flagged behind the camera
   ecm_motion: none           # none: registration holds for the whole clip; relative: it was taken at the

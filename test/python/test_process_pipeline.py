@@ -30,7 +30,7 @@ def run(args):
 def test_every_stage_writes_under_preprocess_and_leaves_the_raw_clip_alone(tmp_path):
     clip = make_clip(tmp_path, frames=3)
     before = raw_digest(clip)
-    assert run([clip, "--workers", "1"]) == 0
+    assert run([clip, "--workers", "1", "--stages", ",".join(pipeline.STAGES)]) == 0  # resize is not a default
     assert raw_digest(clip) == before
     for stage in pipeline.STAGES:
         marker = read_marker(clip, stage)

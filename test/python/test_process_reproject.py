@@ -60,6 +60,7 @@ def heatmap_peak(clip, camera, arm, index):
 
 
 def run_reproject(tmp_path, clip, **overrides):
+    overrides.setdefault("image_space", "raw")  # these tests check the raw-camera model; rectified below
     config = tmp_path / "reproject.yaml"
     config.write_text(yaml.safe_dump({"reproject": overrides}))
     return pipeline.main([str(clip), "--stages", "reproject", "--config", str(config), "--quiet", "--workers", "1"])
@@ -119,10 +120,10 @@ def test_rectified_image_space_uses_the_rectified_model(tmp_path, capsys):
     config = tmp_path / "c.yaml"
     config.write_text(yaml.safe_dump({"rectify": {"target_size": [80, 60]},
                                       "reproject": {"image_space": "rectified", "arms": ["PSM1"]}}))
-    assert pipeline.main([str(clip), "--stages", "reproject", "--config", str(config), "--quiet"]) == 1
-    assert "needs the finished rectify stage" in capsys.readouterr().err
-    assert pipeline.main([str(clip), "--stages", "rectify,reproject", "--config", str(config), "--quiet",
+    # the rectified image space makes rectify a prerequisite: it runs first when it has not finished
+    assert pipeline.main([str(clip), "--stages", "reproject", "--config", str(config), "--quiet",
                           "--workers", "1"]) == 0
+    assert (clip / "preprocess/rectify/.complete.json").is_file()
     left = next(r for r in read_tips(clip) if r["camera"] == "left")
     u, v = factory.expected_pixel((0.02, 0.0, 0.12))
     # half-size rectified image: pixel centres scale as (x + 0.5) / 2 - 0.5

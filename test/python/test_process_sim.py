@@ -9,7 +9,9 @@ from surgsync import sync_report
 from surgsync.clip import RawClip, validate_clip
 from surgsync.process import pipeline
 from surgsync.process.reproject import read_tips
+from surgsync.process.rectify import read_rectified
 from surgsync.sim import true_tip_pixel
+from surgsync.sim.ground_truth import load_camera, true_yaw_link_pixel
 
 PEAK_TOLERANCE_PX = 3.0
 
@@ -23,7 +25,8 @@ def sim_clip(tmp_path_factory):
 
 def test_heatmap_peak_is_within_3_px_of_the_true_tip_in_every_visible_frame(sim_clip, tmp_path):
     config = tmp_path / "sim.yaml"
-    config.write_text("reproject: {save_attention: false, sigma_px: [6, 6]}\n")
+    # the tool-tip option on the raw images (the defaults, yaw link on rectified images, are tested below)
+    config.write_text("reproject: {save_attention: false, sigma_px: [6, 6], image_space: raw, point: tip}\n")
     assert pipeline.main([str(sim_clip), "--stages", "reproject", "--config", str(config), "--quiet",
                           "--workers", "1"]) == 0
     raw = RawClip(sim_clip)
@@ -43,6 +46,73 @@ def test_heatmap_peak_is_within_3_px_of_the_true_tip_in_every_visible_frame(sim_
         assert np.hypot(row["u_px"] - truth[0], row["v_px"] - truth[1]) < 0.01  # same model, same numbers
         checked += 1
     assert checked >= 8  # most of the 4 frames x 2 arms x 2 cameras see the tips
+
+
+SIM_TOOLS = "tool_types: {PSM1: SURGSYNC_SIM, PSM2: SURGSYNC_SIM, PSM3: SURGSYNC_SIM}"
+
+
+def rectified_truth(raw_pixel, camera, model):
+    """The true raw pixel carried into the rectified image through OpenCV's own undistortion."""
+    calibration = load_camera(camera)
+    R, P = (model.R1, model.P1) if camera == "left" else (model.R2, model.P2)
+    point = cv2.undistortPoints(np.array([[raw_pixel]], np.float64), calibration.camera_matrix,
+                                np.asarray(calibration.distortion, float), R=R, P=P)
+    return point.reshape(2)
+
+
+def test_defaults_project_the_yaw_link_into_the_rectified_images(sim_clip, tmp_path):
+    # the defaults (point yaw_link, image_space rectified) with the simulator's tool geometry
+    config = tmp_path / "sim.yaml"
+    config.write_text(f"reproject: {{sigma_px: [6, 6], {SIM_TOOLS}}}\n")
+    assert pipeline.main([str(sim_clip), "--stages", "reproject", "--config", str(config), "--quiet",
+                          "--workers", "1", "--force"]) == 0
+    raw, model = RawClip(sim_clip), read_rectified(sim_clip)
+    checked = 0
+    for row in read_tips(sim_clip):
+        sample_ns = raw.time_syn(row["frame"])["kinematics"][row["arm"]]["local_measured_cp"]
+        truth_raw = true_yaw_link_pixel(row["arm"], sample_ns, row["camera"])
+        tip_raw = true_tip_pixel(row["arm"], sample_ns, row["camera"])
+        if row["status"] != "visible":
+            continue
+        truth = rectified_truth(truth_raw, row["camera"], model)
+        assert np.hypot(row["u_px"] - truth[0], row["v_px"] - truth[1]) < 0.05, row
+        # the yaw-link point is not the tip: 9 mm back along the tool, several pixels in these views
+        assert np.hypot(*np.subtract(truth, rectified_truth(tip_raw, row["camera"], model))) > 2.0, row
+        folder = sim_clip / f"preprocess/reproject/{row['camera']}/{row['arm']}"
+        heatmap = cv2.imread(str(folder / f"heatmap/{row['frame']}.png"), cv2.IMREAD_GRAYSCALE)
+        assert heatmap.shape == (model.height, model.width)
+        peak_v, peak_u = np.unravel_index(np.argmax(heatmap), heatmap.shape)
+        assert np.hypot(peak_u - truth[0], peak_v - truth[1]) <= PEAK_TOLERANCE_PX, row
+        # attention = heatmap times the *rectified* grey image (not the raw one)
+        grey = cv2.cvtColor(cv2.imread(str(sim_clip / f"preprocess/rectify/{row['camera']}/{row['frame']}.png")),
+                            cv2.COLOR_BGR2GRAY).astype(np.float32)
+        attention = cv2.imread(str(folder / f"attention/{row['frame']}.png"), cv2.IMREAD_GRAYSCALE)
+        expected = np.clip(np.rint(heatmap.astype(np.float32) / 255.0 * grey), 0, 255)
+        assert np.abs(attention.astype(np.float32) - expected).max() <= 2.0  # heatmap PNG is 8-bit
+        checked += 1
+    assert checked >= 8
+
+
+def test_resized_clip_reprojects_within_1_px_of_the_truth_at_the_new_scale(sim_clip, tmp_path):
+    config = tmp_path / "resize.yaml"
+    config.write_text(f"resize: {{scale: 0.5}}\nreproject: {{image_space: resized, save_attention: false, "
+                      f"{SIM_TOOLS}}}\n")
+    assert pipeline.main([str(sim_clip), "--stages", "reproject", "--config", str(config), "--quiet",
+                          "--workers", "1", "--force"]) == 0  # runs resize first
+    raw = RawClip(sim_clip)
+    checked = 0
+    for row in read_tips(sim_clip):
+        width, height = factory_size(raw, row["camera"])
+        size = (round(width * 0.5), round(height * 0.5))
+        assert cv2.imread(str(sim_clip / f"preprocess/resize/{row['camera']}/{row['frame']}.png")).shape[:2] \
+            == (size[1], size[0])
+        if row["status"] != "visible":
+            continue
+        sample_ns = raw.time_syn(row["frame"])["kinematics"][row["arm"]]["local_measured_cp"]
+        truth = true_yaw_link_pixel(row["arm"], sample_ns, row["camera"], image_size=size)
+        assert np.hypot(row["u_px"] - truth[0], row["v_px"] - truth[1]) <= 1.0, row
+        checked += 1
+    assert checked >= 8
 
 
 def factory_size(raw, camera):

@@ -21,14 +21,14 @@ from tqdm import tqdm
 from ..clip import RawClip, schema
 from ..clip.errors import ClipError
 from ..clip.order import frame_order_problems
-from . import depth, flow, quality, rectify, reproject
+from . import depth, flow, quality, rectify, reproject, resize
 from .common import COMPLETE_MARKER, read_marker, stage_dir, write_marker
 from .config import load_config
 from .errors import ConfigError, StageInputError
 from .executor import run_tasks
 
 #: Every stage, in the order they run (a stage comes after the stages it reads).
-STAGES = {module.NAME: module for module in (rectify, reproject, depth, flow, quality)}
+STAGES = {module.NAME: module for module in (rectify, resize, reproject, depth, flow, quality)}
 
 log = logging.getLogger("surgsync.process")
 
@@ -41,11 +41,21 @@ def parse_stages(text: Optional[str], config: Dict[str, Any]) -> List[str]:
     return names
 
 
-def stages_to_run(clip_path: pathlib.Path, requested: Sequence[str]) -> List[str]:
+def prerequisites(name: str, config: Optional[Dict[str, Any]] = None) -> Sequence[str]:
+    """Stages whose outputs stage ``name`` reads: with its config section when the stage picks them by
+    configuration (reproject: its image_space), else every stage it may read."""
+    module = STAGES[name]
+    if config is not None and hasattr(module, "prerequisites"):
+        return module.prerequisites(config[name])
+    return module.PREREQUISITES
+
+
+def stages_to_run(clip_path: pathlib.Path, requested: Sequence[str],
+                  config: Optional[Dict[str, Any]] = None) -> List[str]:
     """The requested stages plus any unfinished prerequisite, in pipeline order."""
     wanted = set(requested)
     for name in requested:
-        for needed in STAGES[name].PREREQUISITES:
+        for needed in prerequisites(name, config):
             if read_marker(clip_path, needed) is None:
                 wanted.add(needed)
     return [name for name in STAGES if name in wanted]
@@ -115,7 +125,7 @@ def process_clip(clip_path, config: Dict[str, Any], stages: Sequence[str], force
         log.warning("warning: %s: %s (the validator rejects it; processed as it is)",
                     clip.path, problem)
     outcomes = {}
-    for name in stages_to_run(clip.path, stages):
+    for name in stages_to_run(clip.path, stages, config):
         outcomes[name] = run_stage(clip, name, config, force=force, scheduler=scheduler)
         if not outcomes[name]["skipped"]:
             invalidate_dependents(clip.path, name)

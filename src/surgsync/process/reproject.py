@@ -1,10 +1,15 @@
 """Stage reproject: tool-tip positions from the kinematics projected into the cameras, Gaussian
 heatmaps and attention images.
 
-Chain, per PSM and frame: p_base = T(pose_topic) * tip_offset (the PSM kinematics, PSM-base frame);
+Chain, per PSM and frame: p_base = T(pose_topic) * p_tool (the PSM kinematics, PSM-base frame), with
+p_tool the projected point in the reported tool frame: by default (``point: yaw_link``, as the paper)
+the tool-yaw link point of the arm's tool type (``tools.py``: the wrist-yaw joint origin, from the
+dVRK's instrument definitions), or with ``point: tip`` the pose origin plus ``tip_offset_m``;
 p_cam = camera_T_base * p_base with camera_T_base from ``hand_eye_calibration/<PSM>-registration-*``
-(camera <- PSM base, camera = left camera); the right camera sees R_stereo p_cam + T_stereo (raw) or
-the rectified model P2 R1 p_cam (rectified).
+(camera <- PSM base, camera = left camera); the right camera sees R_stereo p_cam + T_stereo (raw and
+resized) or the rectified model P2 R1 p_cam (rectified, the default: the heatmap multiplies the
+rectified grey image, as in the paper). ``image_space: resized`` uses the resize stage's scaled
+calibration and images; ``raw`` the clip's own.
 
 ECM convention (``ecm_motion: relative``): the registration was taken with the ECM at pose E_ref
 (``ecm_reference``: the first frame's ECM pose, or a given 4x4), the PSM bases stay fixed relative to
@@ -28,13 +33,16 @@ import numpy as np
 from ..clip import RawClip, read_hand_eye
 from ..clip.calibration import CameraCalibration
 from ..clip.errors import ClipError
-from . import rectify
+from . import rectify, resize
 from .common import has_images, frame_file, read_image, require_finished, to_gray, write_png
 from .errors import ConfigError, StageInputError
 from .stage import StagePlan
+from .tools import projected_point
 
 NAME = "reproject"
-PREREQUISITES: Tuple[str, ...] = ()
+#: Every stage it may read (a redone one makes this stage stale); ``prerequisites`` picks by config.
+PREREQUISITES: Tuple[str, ...] = (rectify.NAME, resize.NAME)
+IMAGE_SPACES = {"raw": (), "rectified": (rectify.NAME,), "resized": (resize.NAME,)}
 TIPS_FILE = "tips.csv"
 TIPS_COLUMNS = ("frame", "camera", "arm", "u_px", "v_px", "depth_m", "status")
 
@@ -147,8 +155,34 @@ class CameraModel:
         return project_point(self.rotation @ point_left_cam + self.translation, self.matrix, self.dist_coeffs)
 
 
+def prerequisites(config: Dict[str, Any]) -> Tuple[str, ...]:
+    """The stage whose images and calibration this configuration projects into."""
+    if config["image_space"] not in IMAGE_SPACES:
+        raise ConfigError(f"reproject.image_space must be one of {', '.join(IMAGE_SPACES)}, "
+                          f"got {config['image_space']!r}")
+    return IMAGE_SPACES[config["image_space"]]
+
+
+def _calibrated_model(calib: CameraCalibration, folder: Optional[pathlib.Path]) -> CameraModel:
+    return CameraModel(calib.width, calib.height, np.asarray(calib.R_stereo, float),
+                       np.asarray(calib.T_stereo, float).reshape(3), calib.K, np.asarray(calib.D, float), folder)
+
+
 def camera_models(clip: RawClip, cameras: Sequence[str], image_space: str) -> Dict[str, CameraModel]:
+    if image_space == "resized":
+        folder = require_finished(clip.path, resize.NAME, NAME)
+        models = {}
+        for camera in cameras:
+            try:
+                models[camera] = _calibrated_model(resize.read_resized_calibration(clip.path, camera), folder / camera)
+            except ClipError as err:
+                raise StageInputError(f"reproject.cameras names {camera} but the resize stage did not resize it "
+                                      f"(resize.cameras): {err}") from err
+        return models
     if image_space == "rectified":
+        if not has_images(clip, "right"):
+            raise StageInputError("reproject.image_space rectified needs a stereo clip (image/right/); for a mono "
+                                  "clip use image_space: raw or resized")
         folder = require_finished(clip.path, rectify.NAME, NAME)
         model = rectify.read_rectified(clip.path)
         unknown = [c for c in cameras if c not in rectify.CAMERAS]
@@ -158,7 +192,7 @@ def camera_models(clip: RawClip, cameras: Sequence[str], image_space: str) -> Di
                                     model.P1 if camera == "left" else model.P2, None, folder / camera)
                 for camera in cameras}
     if image_space != "raw":
-        raise ConfigError(f"reproject.image_space must be raw or rectified, got {image_space!r}")
+        raise ConfigError(f"reproject.image_space must be raw, rectified or resized, got {image_space!r}")
     models = {}
     for camera in cameras:
         if not has_images(clip, camera):
@@ -167,9 +201,7 @@ def camera_models(clip: RawClip, cameras: Sequence[str], image_space: str) -> Di
             calib: CameraCalibration = clip.camera_calibration(camera)
         except ClipError as err:
             raise StageInputError(f"the reproject stage needs camera_calibration/{camera}.yaml: {err}") from err
-        models[camera] = CameraModel(calib.width, calib.height, np.asarray(calib.R_stereo, float),
-                                     np.asarray(calib.T_stereo, float).reshape(3), calib.K,
-                                     np.asarray(calib.D, float), None)
+        models[camera] = _calibrated_model(calib, None)
     return models
 
 
@@ -181,7 +213,7 @@ class _Context:
     cameras: Dict[str, CameraModel]
     camera_T_base: Dict[str, np.ndarray]   # per arm, at the reference ECM pose
     pose_topic: str
-    tip_offset: np.ndarray                 # homogeneous (4,)
+    tool_point: Dict[str, np.ndarray]      # per arm: homogeneous (4,) point in the reported tool frame
     sigma_px: Tuple[float, float]
     min_depth_m: float
     ecm_pose_topic: Optional[str]          # None: no ECM motion compensation
@@ -212,7 +244,7 @@ def tip_in_camera(context: _Context, clip: RawClip, arm: str, index: int,
         return None
     if pose is None:
         return None
-    return (motion @ context.camera_T_base[arm] @ pose @ context.tip_offset)[:3]
+    return (motion @ context.camera_T_base[arm] @ pose @ context.tool_point[arm])[:3]
 
 
 def reproject_frame(context: _Context, index: int) -> List[Tuple[Any, ...]]:
@@ -269,9 +301,10 @@ def plan(clip: RawClip, config: Dict[str, Any], out_dir: pathlib.Path) -> StageP
     sigma = tuple(float(s) for s in config["sigma_px"])
     if len(sigma) != 2 or min(sigma) <= 0:
         raise ConfigError(f"reproject.sigma_px must be two positive numbers, got {config['sigma_px']!r}")
-    offset = np.asarray(config["tip_offset_m"], dtype=float)
-    if offset.shape != (3,):
-        raise ConfigError("reproject.tip_offset_m must be three numbers (metres, tip frame)")
+    tool_types = config["tool_types"]
+    if not isinstance(tool_types, dict) or any(arm not in tool_types for arm in arms):
+        raise ConfigError(f"reproject.tool_types must map every arm of reproject.arms to a tool type, got {tool_types!r}")
+    tool_point = {arm: projected_point(config["point"], str(tool_types[arm]), config["tip_offset_m"]) for arm in arms}
     hand_eye = {}
     for arm in arms:
         hand_eye[arm] = read_hand_eye(find_hand_eye(clip, arm))
@@ -292,7 +325,7 @@ def plan(clip: RawClip, config: Dict[str, Any], out_dir: pathlib.Path) -> StageP
         reference = first @ ecm_tip_T_camera
     elif config["ecm_motion"] != "none":
         raise ConfigError(f"reproject.ecm_motion must be none or relative, got {config['ecm_motion']!r}")
-    context = _Context(clip.path, out_dir, arms, cameras, hand_eye, config["pose_topic"], np.append(offset, 1.0),
+    context = _Context(clip.path, out_dir, arms, cameras, hand_eye, config["pose_topic"], tool_point,
                        sigma, float(config["min_depth_m"]), ecm_topic, reference, ecm_tip_T_camera,
                        bool(config["save_heatmap"]), bool(config["save_attention"]))
 

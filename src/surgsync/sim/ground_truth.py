@@ -8,6 +8,9 @@
   ``surgsync.sim.publish_log.PublishLog.true_capture_ns(topic, stamp_ns, decoded_ns)``.
 - ``true_tip_pixel(arm, t_ns, camera)``: where the tool tip of a PSM really was in a camera's
   image at time t_ns (the centre of the disc camera_sim draws).
+- ``true_yaw_link_pixel(arm, t_ns, camera)``: the same for the tool-yaw link point (the wrist-yaw
+  joint origin, ``PSM_WRIST_TO_TIP_M`` behind the tip along the tool z axis), which the toolbox's
+  reprojection projects by default.
 - ``in_contact(arm, t_ns)``: the simulated contact input's true state.
 Calibration and hand-eye come from the same config files the simulator nodes read.
 """
@@ -22,7 +25,7 @@ import yaml
 
 from surgsync.sim import calibration
 from surgsync.sim.calibration import CameraCalibration
-from surgsync.sim.trajectory import DEFAULT_SEED, PSMS, arm_state
+from surgsync.sim.trajectory import DEFAULT_SEED, PSM_WRIST_TO_TIP_M, PSMS, arm_state, rotate
 
 TIME_CODE_SYNC = (1, 0, 1, 1, 0, 0, 1, 0)
 TIME_CODE_DATA_CELLS = 64
@@ -166,6 +169,25 @@ def true_tip_pixel(arm: str, t_ns: int, camera: Union[str, CameraCalibration] = 
     None when the tip is behind the camera. The pixel may lie outside the image."""
     model = load_camera(camera, config_dir, image_size) if isinstance(camera, str) else camera
     return model.project(true_tip_camera_m(arm, t_ns, model, seed=seed, config_dir=config_dir))
+
+
+def true_yaw_link_camera_m(arm: str, t_ns: int, camera: Union[str, CameraCalibration] = "left", *,
+                           seed: int = DEFAULT_SEED, config_dir: Optional[str] = None) -> np.ndarray:
+    """The PSM's wrist-yaw joint origin (on the tool-yaw link) at t_ns in the camera's frame (metres):
+    the simulator's chain ends with the fixed wrist-to-tip offset along the tool z axis."""
+    model = load_camera(camera, config_dir) if isinstance(camera, str) else camera
+    state = arm_state(arm, t_ns, seed)
+    axis = rotate(state.orientation_xyzw, (0.0, 0.0, 1.0))
+    wrist_base = [p - PSM_WRIST_TO_TIP_M * a for p, a in zip(state.position_m, axis)]
+    return _transform_point(model.camera_from_left() @ left_from_base(arm, config_dir), wrist_base)
+
+
+def true_yaw_link_pixel(arm: str, t_ns: int, camera: Union[str, CameraCalibration] = "left", *,
+                        seed: int = DEFAULT_SEED, image_size: Optional[Tuple[int, int]] = None,
+                        config_dir: Optional[str] = None) -> Optional[Tuple[float, float]]:
+    """Pixel of the tool-yaw link point (see true_yaw_link_camera_m), as true_tip_pixel."""
+    model = load_camera(camera, config_dir, image_size) if isinstance(camera, str) else camera
+    return model.project(true_yaw_link_camera_m(arm, t_ns, model, seed=seed, config_dir=config_dir))
 
 
 def tip_marker_radius_px(arm: str, t_ns: int, camera: str = "left", *,

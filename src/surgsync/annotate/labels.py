@@ -8,8 +8,8 @@ from __future__ import annotations
 import dataclasses
 from typing import Any, Callable, List, Optional, Sequence, Tuple
 
-from surgsync.clip import schema
-from surgsync.clip.errors import ClipFormatError
+from surgsync.clip import annotations, schema
+from surgsync.clip.annotations import AnnotationKind
 
 CONTACT, PHASE, STEP, GESTURE = "contact", "phase", "step", "gesture"
 ARMS = schema.CONTACT_ARMS
@@ -38,32 +38,21 @@ TRACKS = CONTACT_TRACKS + (PHASE_TRACK, STEP_TRACK) + GESTURE_TRACKS
 TRACKS_BY_NAME = {t.name: t for t in TRACKS}
 
 
+# Parsing is clip/annotations.py's (shared with the reader and the validator); these turn its
+# typed values into one value per track.
 def _contact_values(record: Any) -> Tuple[int, ...]:
-    if not isinstance(record, dict):
-        raise ClipFormatError("must be an object {\"PSM1\": 0|1, \"PSM2\": 0|1}")
-    values = []
-    for arm in ARMS:
-        value = record.get(arm)
-        if value is None:
-            raise ClipFormatError(f"{arm} is {'missing' if arm not in record else 'null'} (must be 0 or 1)")
-        if value not in (0, 1):
-            raise ClipFormatError(f"{arm} is {value!r} (must be 0 or 1)")
-        values.append(int(value))
-    return tuple(values)
+    states = annotations.parse_contact(record)
+    return tuple(states[arm] for arm in ARMS)
 
 
-def _single_label(key: str, build: Callable[[Optional[str]], dict]) -> Callable[[Any], Tuple[Optional[str]]]:
+def _single_label(kind: AnnotationKind) -> Callable[[Any], Tuple[Optional[str]]]:
     def parse(record: Any) -> Tuple[Optional[str]]:
-        if not isinstance(record, dict) or key not in record:
-            raise ClipFormatError(f"must be an object {{\"{key}\": <id> or null}}")
-        return (build(record[key])[key],)   # the builder rejects "None" and non-strings
+        return (annotations.parse_label(kind, record),)
     return parse
 
 
 def _gesture_values(record: Any) -> Tuple[Optional[str], ...]:
-    if not isinstance(record, dict) or not isinstance(record.get(GESTURE), dict):
-        raise ClipFormatError("must be an object {\"gesture\": {\"PSM1\": <id> or null, \"PSM2\": ...}}")
-    labels = schema.gesture_record(record[GESTURE])[GESTURE]
+    labels = annotations.parse_gesture(record)
     return tuple(labels[arm] for arm in ARMS)
 
 
@@ -81,14 +70,15 @@ class LabelFile:
 
 
 LABEL_FILES = (
-    LabelFile("contact_detection", "annotation/contact_detection", CONTACT_TRACKS, (0, 0),
+    LabelFile(AnnotationKind.CONTACT.value, AnnotationKind.CONTACT.folder, CONTACT_TRACKS, (0, 0),
               lambda v: schema.contact_record(dict(zip(ARMS, v))), _contact_values),
-    LabelFile("phase", "annotation/phase", (PHASE_TRACK,), (None,),
-              lambda v: schema.phase_record(v[0]), _single_label(PHASE, schema.phase_record)),
-    LabelFile("step", "annotation/step", (STEP_TRACK,), (None,),
-              lambda v: schema.step_record(v[0]), _single_label(STEP, schema.step_record)),
-    LabelFile("gesture", schema.GESTURE_FOLDER, GESTURE_TRACKS, (None, None),
-              lambda v: schema.gesture_record(dict(zip(ARMS, v))), _gesture_values, optional=True),
+    LabelFile(AnnotationKind.PHASE.value, AnnotationKind.PHASE.folder, (PHASE_TRACK,), (None,),
+              lambda v: schema.phase_record(v[0]), _single_label(AnnotationKind.PHASE)),
+    LabelFile(AnnotationKind.STEP.value, AnnotationKind.STEP.folder, (STEP_TRACK,), (None,),
+              lambda v: schema.step_record(v[0]), _single_label(AnnotationKind.STEP)),
+    LabelFile(AnnotationKind.GESTURE.value, AnnotationKind.GESTURE.folder, GESTURE_TRACKS, (None, None),
+              lambda v: schema.gesture_record(dict(zip(ARMS, v))), _gesture_values,
+              optional=AnnotationKind.GESTURE.optional),
 )
 LABEL_FILES_BY_KIND = {f.kind: f for f in LABEL_FILES}
 CONTACT_FILE = LABEL_FILES_BY_KIND["contact_detection"]

@@ -8,7 +8,8 @@ from typing import Any, Dict, List, Optional
 import cv2
 import numpy as np
 
-from . import schema
+from . import annotations, schema
+from .annotations import AnnotationKind
 from .calibration import CameraCalibration, read_camera_yaml
 from .errors import ClipError, ClipFormatError
 from .io import read_json
@@ -86,26 +87,24 @@ class RawClip:
         parsed["raw"] = raw
         return parsed
 
+    # Annotations are parsed by clip/annotations.py (one parser for reader, validator and annotate).
     def contact(self, index: int) -> Dict[str, int]:
-        return self._json(f"annotation/contact_detection/{int(index)}.json")
-
-    def _label(self, kind: str, index: int) -> Any:
-        relative = f"annotation/{kind}/{int(index)}.json"
-        record = self._json(relative)
-        if not isinstance(record, dict) or kind not in record:
-            raise ClipFormatError(f"{self.path / relative} must be {{\"{kind}\": ...}}")
-        return record[kind]
+        return annotations.read(self.path, AnnotationKind.CONTACT, index)
 
     def phase(self, index: int) -> Optional[str]:
-        return self._label("phase", index)
+        return annotations.read(self.path, AnnotationKind.PHASE, index)
 
     def step(self, index: int) -> Optional[str]:
-        return self._label("step", index)
+        return annotations.read(self.path, AnnotationKind.STEP, index)
 
     def gesture(self, index: int) -> Optional[Dict[str, Optional[str]]]:
         """Per-PSM gesture ids, or None where the (optional, maybe partial) gesture file is absent."""
-        path = self.path / schema.GESTURE_FOLDER / f"{int(index)}.json"
-        return self._label("gesture", index) if path.exists() else None
+        path = AnnotationKind.GESTURE.path(self.path, index)
+        return annotations.read(self.path, AnnotationKind.GESTURE, index) if path.exists() else None
+
+    def frame_annotations(self, index: int) -> annotations.FrameAnnotations:
+        """Every annotation of frame ``index`` as one typed record."""
+        return annotations.read_frame(self.path, index)
 
     def meta(self) -> Dict[str, Any]:
         return self._json(schema.META_FILE)

@@ -15,7 +15,8 @@ import struct
 import sys
 from typing import Dict, Iterable, List, NamedTuple, Optional
 
-from . import schema
+from . import annotations, schema
+from .annotations import AnnotationKind
 from .calibration import read_camera_yaml
 from .errors import ClipError, ClipFormatError
 from .io import read_json
@@ -96,12 +97,11 @@ def _check_kinematics(clip: pathlib.Path, arm: str, index: int, out: _Findings) 
         return
     if any(not math.isfinite(v) for v in _leaves(record)):
         out.add("E_NON_FINITE", f"kinematic/{arm}/{index}.json holds NaN or Infinity")
-    measured = record["arm"].get("measured_data", {})
-    setpoint = record["arm"].get("setpoint_data", {})
-    for block in (measured.get("measured_cp"), measured.get("local_measured_cp"), setpoint.get("setpoint_cp")):
-        if block is not None and len(block.get("orientation", [])) != 4:
+    for topic in schema.KINEMATIC_TABLE:
+        values = topic.values_in(record)
+        if topic.kind is schema.MessageKind.POSE and values is not None and len(values.get("orientation", [])) != 4:
             out.add("E_QUATERNION", f"kinematic/{arm}/{index}.json: a quaternion must have 4 entries")
-    joints = measured.get("measured_js", {}).get("position")
+    joints = (schema.KINEMATIC_TOPICS["measured_js"].values_in(record) or {}).get("position")
     if joints is not None and len(joints) != schema.JOINT_COUNT[arm]:
         out.add("W_JOINT_COUNT", f"kinematic/{arm}/{index}.json: {len(joints)} joints, expected "
                 f"{schema.JOINT_COUNT[arm]}", Severity.WARNING)
@@ -138,37 +138,23 @@ def _check_time_syn(clip: pathlib.Path, index: int, out: _Findings) -> Optional[
     return left_ns
 
 
+#: The finding code of each annotation folder's format problems.
+_ANNOTATION_CODES = {AnnotationKind.CONTACT: "E_CONTACT", AnnotationKind.PHASE: "E_LABEL",
+                     AnnotationKind.STEP: "E_LABEL", AnnotationKind.GESTURE: "E_LABEL"}
+
+
 def _check_annotations(clip: pathlib.Path, index: int, out: _Findings) -> None:
-    try:
-        contact = read_json(clip / "annotation/contact_detection" / f"{index}.json")
-        if not isinstance(contact, dict):
-            raise ValueError("must be a JSON object {\"PSM1\": 0|1, \"PSM2\": 0|1}")
-        for arm in schema.CONTACT_ARMS:
-            if contact.get(arm) not in (0, 1):
-                out.add("E_CONTACT", f"annotation/contact_detection/{index}.json: {arm} must be 0 or 1, "
-                        f"got {contact.get(arm)!r}")
-    except ValueError as err:
-        out.add("E_CONTACT", f"annotation/contact_detection/{index}.json: {err}")
-    for kind in ("phase", "step"):
+    # Parsed by clip/annotations.py, as the reader and the annotation tool parse them. A missing
+    # file is not checked here: E_MISSING_FOLDER and E_INDEX_MISMATCH report it.
+    for kind, code in _ANNOTATION_CODES.items():
+        path = kind.path(clip, index)
+        relative = f"{kind.folder}/{index}.json"
         try:
-            value = read_json(clip / f"annotation/{kind}" / f"{index}.json")
-        except ValueError as err:
-            out.add("E_LABEL", f"annotation/{kind}/{index}.json: {err}")
+            annotations.parse(kind, read_json(path))
+        except FileNotFoundError:
             continue
-        if not isinstance(value, dict) or kind not in value:
-            out.add("E_LABEL", f"annotation/{kind}/{index}.json must be {{\"{kind}\": <id> or null}}")
-        elif value[kind] == "None" or not (value[kind] is None or isinstance(value[kind], str)):
-            out.add("E_LABEL", f"annotation/{kind}/{index}.json: label {value[kind]!r} must be an id "
-                    "string or JSON null")
-    gesture_path = clip / schema.GESTURE_FOLDER / f"{index}.json"
-    if gesture_path.exists():
-        try:
-            gesture = read_json(gesture_path).get("gesture")
-        except (ValueError, AttributeError) as err:
-            out.add("E_LABEL", f"{schema.GESTURE_FOLDER}/{index}.json: {err}")
-            return
-        if not isinstance(gesture, dict) or any(v == "None" for v in gesture.values()):
-            out.add("E_LABEL", f"{schema.GESTURE_FOLDER}/{index}.json: 'gesture' must be a dict of ids or nulls")
+        except (OSError, ValueError, ClipFormatError) as err:
+            out.add(code, f"{relative}: {err}")
 
 
 def _check_meta(clip: pathlib.Path, out: _Findings) -> None:
@@ -198,13 +184,8 @@ def _check_meta(clip: pathlib.Path, out: _Findings) -> None:
             out.add("E_META", f"meta_data.json: {key} must be a list of [start_frame, end_frame] integer pairs")
 
 
-def validate_clip(path, check_images: bool = True) -> List[ValidationIssue]:
-    """Every finding for the clip at ``path`` (empty list: the clip follows the format)."""
-    clip = pathlib.Path(path)
-    out = _Findings()
-    if not clip.is_dir():
-        out.add("E_NOT_A_CLIP", f"{clip} is not a folder")
-        return out.issues
+def _check_clip_folder(clip: pathlib.Path, out: _Findings) -> schema.Variant:
+    """The clip's place and state: dataset folder name (the variant), index, in-progress marker."""
     try:
         variant = schema.Variant.from_dataset_name(clip.parent.name)
     except ClipFormatError as err:
@@ -214,9 +195,14 @@ def validate_clip(path, check_images: bool = True) -> List[ValidationIssue]:
         out.add("E_CLIP_INDEX", f"clip folder name {clip.name!r} must be a decimal integer")
     if (clip / schema.IN_PROGRESS_MARKER).exists():
         out.add("E_IN_PROGRESS", "the clip was not finalized (recording still running or cut short)")
+    return variant
 
-    side = "image/side1" if variant is schema.Variant.OFFLINE else "image/side"
-    wrong_side = "image/side" if variant is schema.Variant.OFFLINE else "image/side1"
+
+def _check_frame_folders(clip: pathlib.Path, variant: schema.Variant, out: _Findings) -> Dict[str, List[int]]:
+    """The frame indices of every per-frame folder present; each must hold time_syn/'s frames."""
+    side = schema.image_folder("side", variant)
+    wrong_side = schema.image_folder("side", schema.Variant.ONLINE if variant is schema.Variant.OFFLINE
+                                     else schema.Variant.OFFLINE)
     if (clip / wrong_side).is_dir():
         out.add("E_SIDE_FOLDER", f"the {variant.value} variant names the side camera {side}, not {wrong_side}")
     folders = list(schema.FRAME_FOLDERS) + [f for f in (side,) if (clip / f).is_dir()]
@@ -239,7 +225,11 @@ def validate_clip(path, check_images: bool = True) -> List[ValidationIssue]:
         extra = set(_check_folder_names(clip, schema.GESTURE_FOLDER, out)) - set(reference)
         if extra:
             out.add("E_INDEX_MISMATCH", f"{schema.GESTURE_FOLDER}/ has frames not in time_syn/: {sorted(extra)[:5]}")
+    return indices_by_folder
 
+
+def _check_calibration(clip: pathlib.Path, out: _Findings) -> Dict[str, tuple]:
+    """Camera and hand-eye calibration; returns camera -> (width, height) of its calibration."""
     sizes = {}
     for camera in ("left", "right"):
         yaml_path = clip / schema.CALIBRATION_FOLDER / f"{camera}.yaml"
@@ -256,10 +246,13 @@ def validate_clip(path, check_images: bool = True) -> List[ValidationIssue]:
             out.add("E_CALIBRATION", str(err))
     if not (clip / schema.HAND_EYE_FOLDER).is_dir():
         out.add("E_HAND_EYE", f"{schema.HAND_EYE_FOLDER}/ must exist (it may be empty)")
-    _check_meta(clip, out)
+    return sizes
 
+
+def _check_frames(clip: pathlib.Path, indices_by_folder: Dict[str, List[int]], out: _Findings) -> None:
+    """Each frame's time_syn, kinematics and annotations; left stamps must go forward."""
     stamped_indices, left_stamps_ns = [], []
-    for index in reference:
+    for index in indices_by_folder.get("time_syn", []):
         left_ns = _check_time_syn(clip, index, out)
         if left_ns is not None:
             stamped_indices.append(index)
@@ -271,25 +264,44 @@ def validate_clip(path, check_images: bool = True) -> List[ValidationIssue]:
     for problem in stamp_order_problem(stamped_indices, left_stamps_ns):
         out.add("E_STAMP_ORDER", problem)
 
+
+def _check_images(clip: pathlib.Path, variant: schema.Variant, indices_by_folder: Dict[str, List[int]],
+                  sizes: Dict[str, tuple], out: _Findings) -> None:
+    """PNG headers: 8-bit 3-channel, one size per camera, the size its calibration states."""
+    for folder in ("image/left", "image/right", schema.image_folder("side", variant)):
+        camera = folder.split("/")[1]
+        first = None
+        for index in indices_by_folder.get(folder, []):
+            try:
+                width, height, depth, colour = png_header(clip / folder / f"{index}.png")
+            except (OSError, ClipFormatError) as err:
+                out.add("E_IMAGE_FORMAT", str(err))
+                continue
+            if depth != 8 or colour != 2:
+                out.add("E_IMAGE_FORMAT", f"{folder}/{index}.png must be 8-bit 3-channel (got depth "
+                        f"{depth}, colour type {colour})")
+            first = first or (width, height)
+            if (width, height) != first:
+                out.add("E_IMAGE_SIZE", f"{folder}/{index}.png is {width}x{height}, earlier frames {first}")
+            if camera in sizes and (width, height) != sizes[camera]:
+                out.add("E_IMAGE_SIZE", f"{folder}/{index}.png is {width}x{height} but {camera}.yaml says "
+                        f"{sizes[camera][0]}x{sizes[camera][1]}")
+
+
+def validate_clip(path, check_images: bool = True) -> List[ValidationIssue]:
+    """Every finding for the clip at ``path`` (empty list: the clip follows the format)."""
+    clip = pathlib.Path(path)
+    out = _Findings()
+    if not clip.is_dir():
+        out.add("E_NOT_A_CLIP", f"{clip} is not a folder")
+        return out.issues
+    variant = _check_clip_folder(clip, out)
+    indices_by_folder = _check_frame_folders(clip, variant, out)
+    sizes = _check_calibration(clip, out)
+    _check_meta(clip, out)
+    _check_frames(clip, indices_by_folder, out)
     if check_images:
-        for folder in ("image/left", "image/right", side):
-            camera = folder.split("/")[1]
-            first = None
-            for index in indices_by_folder.get(folder, []):
-                try:
-                    width, height, depth, colour = png_header(clip / folder / f"{index}.png")
-                except (OSError, ClipFormatError) as err:
-                    out.add("E_IMAGE_FORMAT", str(err))
-                    continue
-                if depth != 8 or colour != 2:
-                    out.add("E_IMAGE_FORMAT", f"{folder}/{index}.png must be 8-bit 3-channel (got depth "
-                            f"{depth}, colour type {colour})")
-                first = first or (width, height)
-                if (width, height) != first:
-                    out.add("E_IMAGE_SIZE", f"{folder}/{index}.png is {width}x{height}, earlier frames {first}")
-                if camera in sizes and (width, height) != sizes[camera]:
-                    out.add("E_IMAGE_SIZE", f"{folder}/{index}.png is {width}x{height} but {camera}.yaml says "
-                            f"{sizes[camera][0]}x{sizes[camera][1]}")
+        _check_images(clip, variant, indices_by_folder, sizes, out)
     return out.issues
 
 

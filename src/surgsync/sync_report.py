@@ -3,7 +3,10 @@
 Per topic, the latency to the master clock (|stamp of the matched sample - image_left_stamp|, the
 SurgSync paper's definition) from time_syn: mean, std, median, p99 and max in ms; the recording
 frequency from the left image stamps; drops from the recorder's report when the clip has one; the
-paper's recorder-comparison table with its numbers beside; a latency histogram and a
+paper's recorder-comparison table (its Table III) with its numbers beside, both columns: online
+matching (the nearest sample) and offline matching over the k closest samples of each kinematic
+topic (time_syn's ``k_closest_stamps``, written by detached_match.py --k; the paper used k = 5); the
+latency histogram of those columns (the paper's Fig. 5; its counts also in sync_report.json) and a
 latency-over-time plot (PNG). Frames that carry the simulator's time code also give the
 ground-truth synchronization error (true capture time of each stream minus the left image's).
 
@@ -26,8 +29,9 @@ from .clip.errors import ClipError
 from .sim.publish_log import PublishLogError
 from .clip.io import atomic_write_bytes, read_json
 from .clip.order import index_gap_problem, stamp_order_problem
+from .latency.plots import latency_histogram, plot_latencies, table_iii_series
 from .latency.summary import latency_summary
-from .units import ns_to_ms, ns_to_s
+from .units import ns_to_s
 
 #: The recorder's own report at the clip root (drops, queue overflows); optional.
 RECORDING_REPORT_FILES = ("recording_report.json", "meta/recording_report.json")
@@ -40,6 +44,8 @@ PAPER_FIGURES = {
     "offline": {"latency_mean_ms": 1.35, "latency_std_ms": 0.81, "latency_median_ms": 1.33,
                 "frequency_mean_hz": 10.0, "frequency_std_hz": None},
 }
+#: The paper's offline latency is over the 5 closest samples of each topic.
+PAPER_OFFLINE_K = 5
 
 
 def topic_names(parsed_time_syn: Mapping[str, Any]) -> Iterable[Tuple[str, int]]:
@@ -53,11 +59,6 @@ def topic_names(parsed_time_syn: Mapping[str, Any]) -> Iterable[Tuple[str, int]]
     for arm, topics in parsed_time_syn["kinematics"].items():
         for topic, stamp_ns in topics.items():
             yield f"{arm}/{topic}", stamp_ns
-
-
-def topic_group(topic: str) -> str:
-    """Plot group of a topic: the image stream, or the arm (all its kinematic topics pooled)."""
-    return topic if topic.startswith("image_") else topic.split("/", 1)[0]
 
 
 @dataclasses.dataclass
@@ -77,6 +78,11 @@ class ClipStamps:
     camera_latency_ms: Dict[str, float] = dataclasses.field(default_factory=dict)
     #: sync_audit.py's residual lag per camera (preprocess/sync_audit/sync_audit.json), if audited.
     audit: Dict[str, Any] = dataclasses.field(default_factory=dict)
+    #: Offline clips: per topic, stamp - left of each of the k closest samples of every frame (a
+    #: camera: its one matched frame); None for a clip matched online (one sample per topic).
+    k_closest_offsets_ns: Optional[Dict[str, List[int]]] = None
+    #: The k of those k closest samples (the most any topic of the clip holds; 1 without the block).
+    k: Optional[int] = None
 
 
 def _decoder() -> Optional[Callable[[np.ndarray], Optional[int]]]:
@@ -121,6 +127,19 @@ def _publish_log_truth(camera_log, clip: RawClip) -> Callable[[str, int, Mapping
     return truth
 
 
+def k_closest_offsets(parsed: Mapping[str, Any], left_ns: int) -> Iterable[Tuple[str, List[int]]]:
+    """(topic label, [stamp - left of each of its k closest samples]) of one offline frame; a topic
+    without a ``k_closest_stamps`` entry (k = 1, or a camera) has its one matched stamp."""
+    k_closest = (parsed.get("raw") or {}).get("k_closest_stamps") or {}
+    for topic, stamp_ns in topic_names(parsed):
+        arm, _, name = topic.partition("/")
+        listed = (k_closest.get(arm) or {}).get(name) if not topic.startswith("image_") else None
+        if isinstance(listed, list) and listed:
+            yield topic, [schema.stamp_from_dict(stamp) - left_ns for stamp in listed]
+        else:
+            yield topic, [stamp_ns - left_ns]
+
+
 def read_clip_stamps(path, ground_truth: bool = True, camera_log=None) -> ClipStamps:
     """camera_log: camera_sim's publish log; when given, images' true capture times come from it
     instead of the time code in their pixels (needed for replayed compressed frames)."""
@@ -134,6 +153,9 @@ def read_clip_stamps(path, ground_truth: bool = True, camera_log=None) -> ClipSt
         from_log = _publish_log_truth(camera_log, clip)
         decode = None
     left, offsets, truth, latency_ms = [], {}, {}, {}
+    offline = clip.variant is schema.Variant.OFFLINE
+    k_offsets: Optional[Dict[str, List[int]]] = {} if offline else None
+    k = 1 if offline else None
     for position, index in enumerate(clip.indices):
         parsed = clip.time_syn(index)
         if position == 0:
@@ -141,6 +163,10 @@ def read_clip_stamps(path, ground_truth: bool = True, camera_log=None) -> ClipSt
             latency_ms = {str(k): float(v) for k, v in applied.items() if isinstance(v, (int, float)) and v}
         left_ns = parsed["images"]["left"]
         left.append(left_ns)
+        if k_offsets is not None:
+            for topic, values in k_closest_offsets(parsed, left_ns):
+                k_offsets.setdefault(topic, []).extend(values)
+                k = max(k, len(values))
         if ground_truth and camera_log is not None:
             def image_truth(camera, index=index, parsed=parsed):
                 return from_log(camera, index, parsed)
@@ -166,7 +192,7 @@ def read_clip_stamps(path, ground_truth: bool = True, camera_log=None) -> ClipSt
             break
     problems = index_gap_problem(clip.indices) + stamp_order_problem(clip.indices, left)
     return ClipStamps(clip.variant.value, np.asarray(left, dtype=np.int64), offsets, truth, report, problems,
-                      latency_ms, _audit_of(clip.path))
+                      latency_ms, _audit_of(clip.path), k_offsets, k)
 
 
 def frequency_summary(left_ns: np.ndarray) -> Dict[str, Any]:
@@ -240,6 +266,16 @@ def report_for(clips: Sequence[ClipStamps]) -> Dict[str, Any]:
         "camera_latency_ms": [c.camera_latency_ms for c in clips],
         "sync_audit": [c.audit for c in clips],
     }
+    k_clips = [clip for clip in clips if clip.k_closest_offsets_ns is not None]
+    if k_clips:
+        pooled: Dict[str, List[int]] = {}
+        for clip in k_clips:
+            for topic, values in clip.k_closest_offsets_ns.items():
+                pooled.setdefault(topic, []).extend(values)
+        result["latency_k_closest"] = {
+            "k": max(clip.k for clip in k_clips),
+            "all_topics": latency_summary([v for values in pooled.values() for v in values]),
+            "per_topic": {topic: latency_summary(values) for topic, values in sorted(pooled.items())}}
     if truth:
         result["ground_truth_error"] = {
             "all_topics": latency_summary([v for values in truth.values() for v in values]),
@@ -255,14 +291,19 @@ def _fmt(mean: Optional[float], std: Optional[float] = None) -> str:
 
 def paper_table(reports: Mapping[str, Dict[str, Any]]) -> str:
     """The paper's recorder-comparison rows: this recording's variants, then the paper's two columns."""
-    columns = [(f"this {variant}", {"latency_mean_ms": r["latency"]["all_topics"].get("mean_ms"),
-                                    "latency_std_ms": r["latency"]["all_topics"].get("std_ms"),
-                                    "latency_median_ms": r["latency"]["all_topics"].get("median_ms"),
-                                    "frequency_mean_hz": r["frequency"]["mean_hz"],
-                                    "frequency_std_hz": r["frequency"]["std_hz"],
-                                    "overall_hz": r["frequency"]["overall_hz"]})
-               for variant, r in reports.items()]
-    columns += [(f"paper {variant}-matching", figures) for variant, figures in PAPER_FIGURES.items()]
+    def column(latency: Mapping[str, Any], r: Mapping[str, Any]) -> Dict[str, Any]:
+        return {"latency_mean_ms": latency.get("mean_ms"), "latency_std_ms": latency.get("std_ms"),
+                "latency_median_ms": latency.get("median_ms"), "frequency_mean_hz": r["frequency"]["mean_hz"],
+                "frequency_std_hz": r["frequency"]["std_hz"], "overall_hz": r["frequency"]["overall_hz"]}
+
+    columns = []
+    for variant, r in reports.items():
+        columns.append((f"this {variant}, nearest", column(r["latency"]["all_topics"], r)))
+        if "latency_k_closest" in r:
+            k_closest = r["latency_k_closest"]
+            columns.append((f"this {variant}, {k_closest['k']} closest", column(k_closest["all_topics"], r)))
+    columns += [("paper online-matching, nearest", PAPER_FIGURES["online"]),
+                (f"paper offline-matching, {PAPER_OFFLINE_K} closest", PAPER_FIGURES["offline"])]
     rows = [("time latency mean ± std (ms)", lambda c: _fmt(c["latency_mean_ms"], c["latency_std_ms"])),
             ("time latency median (ms)", lambda c: _fmt(c["latency_median_ms"])),
             # frames per complete one-second window, mean ± std (the paper's offline figure has no spread)
@@ -283,42 +324,6 @@ def topic_table(report: Dict[str, Any], key: str = "latency") -> str:
             lines.append(f"{topic:28s} {s['count']:6d} {s['mean_ms']:8.3f} {s['std_ms']:8.3f} "
                          f"{s['median_ms']:8.3f} {s['p99_ms']:8.3f} {s['max_ms']:8.3f}")
     return "\n".join(lines)
-
-
-def plot_latencies(clips_by_variant: Mapping[str, Sequence[ClipStamps]], out_dir: pathlib.Path) -> List[pathlib.Path]:
-    """latency_histogram.png and latency_over_time.png, one series per variant and topic group."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    series: Dict[str, Tuple[List[float], List[float]]] = {}
-    for variant, clips in clips_by_variant.items():
-        for clip in clips:
-            start_ns = int(clip.left_ns.min())
-            for topic, pairs in clip.offsets_ns.items():
-                times, values = series.setdefault(f"{variant} {topic_group(topic)}", ([], []))
-                times.extend(ns_to_s(clip.left_ns[[p for p, _ in pairs]] - start_ns))
-                values.extend(np.abs(ns_to_ms([v for _, v in pairs])))
-    paths = [out_dir / "latency_histogram.png", out_dir / "latency_over_time.png"]
-    figure, axes = plt.subplots(figsize=(8, 4.5))
-    top = max((max(v) for _, v in series.values() if v), default=1.0) or 1.0
-    bins = np.linspace(0, top, 60)
-    for label, (_, values) in sorted(series.items()):
-        axes.hist(values, bins=bins, histtype="step", label=label)
-    axes.set(xlabel="latency to the left image stamp (ms)", ylabel="samples", title="latency histogram")
-    axes.legend(fontsize="small")
-    figure.tight_layout()
-    figure.savefig(paths[0], dpi=100)
-    plt.close(figure)
-    figure, axes = plt.subplots(figsize=(8, 4.5))
-    for label, (times, values) in sorted(series.items()):
-        axes.plot(times, values, ".", markersize=2, label=label)
-    axes.set(xlabel="time since the clip's first frame (s)", ylabel="latency (ms)", title="latency over time")
-    axes.legend(fontsize="small", markerscale=4)
-    figure.tight_layout()
-    figure.savefig(paths[1], dpi=100)
-    plt.close(figure)
-    return paths
 
 
 def find_clip_folders(path: pathlib.Path) -> Tuple[List[pathlib.Path], bool]:
@@ -393,7 +398,11 @@ def build_report(target, out_dir=None, plots: bool = True, ground_truth: bool = 
     out_dir.mkdir(parents=True, exist_ok=True)
     sections = [paper_table(reports)]
     for variant, report in reports.items():
-        sections.append(f"{variant}: {report['clips']} clip(s), {report['frames']} frames\n" + topic_table(report))
+        sections.append(f"{variant}: {report['clips']} clip(s), {report['frames']} frames, nearest sample\n"
+                        + topic_table(report))
+        if "latency_k_closest" in report:
+            sections.append(f"{variant}: over the {report['latency_k_closest']['k']} closest samples of each "
+                            "kinematic topic (offline matching, Table III)\n" + topic_table(report, "latency_k_closest"))
         sections.append(f"{variant}: " + latency_applied_line(report["camera_latency_ms"]))
         audited = audit_line(report["sync_audit"])
         if audited:
@@ -409,11 +418,13 @@ def build_report(target, out_dir=None, plots: bool = True, ground_truth: bool = 
             sections.append(f"{variant}: drops from {len(counters)} recording report(s): "
                             + ("\n" + "\n".join(nonzero) if nonzero else f"none ({total} counters, all zero)"))
     text = "\n\n".join(sections)
-    written = plot_latencies(clips_by_variant, out_dir) if plots else []
+    histogram = latency_histogram(table_iii_series(clips_by_variant))
+    written = plot_latencies(clips_by_variant, out_dir, histogram) if plots else []
     atomic_write_bytes(out_dir / "sync_report.json",
-                       json.dumps({"target": str(target), "variants": reports}, indent=1).encode(), fsync=False)
+                       json.dumps({"target": str(target), "variants": reports, "latency_histogram": histogram},
+                                  indent=1).encode(), fsync=False)
     atomic_write_bytes(out_dir / "sync_report.txt", (text + "\n").encode(), fsync=False)
-    return {"variants": reports, "plots": [str(p) for p in written]}, text, out_dir
+    return {"variants": reports, "latency_histogram": histogram, "plots": [str(p) for p in written]}, text, out_dir
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:

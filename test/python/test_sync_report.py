@@ -5,7 +5,14 @@ import numpy as np
 import pytest
 
 import clip_factory as factory
+import raw_log_factory
+import sync_clip_factory
 from surgsync import sync_report
+from surgsync.clip import RawClip
+from surgsync.detached_match import MatchOptions, run_match
+from surgsync.latency.plots import HISTOGRAM_BINS
+from surgsync.latency.summary import latency_summary
+from surgsync.rawlog import reader as rawlog
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
@@ -61,7 +68,8 @@ def test_clip_report_has_every_topic_the_paper_table_and_plots(tmp_path, capsys)
         data = (out / name).read_bytes()
         assert data.startswith(PNG_SIGNATURE) and len(data) > 5000
     printed = capsys.readouterr().out
-    assert "6.36 ± 4.72" in printed and "1.35 ± 0.81" in printed and "this online" in printed
+    assert "6.36 ± 4.72" in printed and "1.35 ± 0.81" in printed and "this online, nearest" in printed
+    assert "latency_k_closest" not in report  # online matching keeps one sample per topic
     assert "drops.reference_evicted: 5" in printed and "queue_overflow" not in printed and str(out) in printed
 
 
@@ -106,3 +114,61 @@ def test_the_audit_residual_lag_is_stated_where_the_clip_was_audited(tmp_path):
                                                "left +0.04 ms [-0.09, 0.25], side not identifiable")
     assert sync_report._audit_of(tmp_path / "not_audited") == {}
     assert sync_report.audit_line([{}]) is None
+
+
+def _k_closest_distances_ns(stamps_ns, reference_ns, k):
+    """The k smallest |stamp - reference|, by brute force (the test's own computation)."""
+    return np.sort(np.abs(np.asarray(stamps_ns, dtype=np.int64) - reference_ns))[:k]
+
+
+def test_offline_clip_gives_both_table_iii_columns_and_the_fig5_histogram(tmp_path):
+    raw = raw_log_factory.make_raw_log(tmp_path, duration_s=0.5)
+    result = run_match(raw, tmp_path, MatchOptions(k=5, workers=1), log=lambda line: None)
+    report, text, _ = sync_report.build_report(result.clip_dir, out_dir=tmp_path / "out", plots=True,
+                                               ground_truth=False)
+    offline = report["variants"]["offline"]
+    k_closest = offline["latency_k_closest"]
+    assert k_closest["k"] == 5
+    # Known offsets: the raw log's 1 kHz samples and the clip's left stamps, the 5 closest by hand.
+    clip = RawClip(result.clip_dir)
+    left_ns = [clip.time_syn(i)["images"]["left"] for i in clip.indices]
+    psm1 = rawlog.read_kin_log(raw / "kin" / "PSM1_measured_js.bin").stamps_ns
+    expected = np.concatenate([_k_closest_distances_ns(psm1, t, 5) for t in left_ns])
+    assert k_closest["per_topic"]["PSM1/measured_js"] == pytest.approx(latency_summary(expected))
+    nearest = np.concatenate([_k_closest_distances_ns(psm1, t, 1) for t in left_ns])
+    assert offline["latency"]["per_topic"]["PSM1/measured_js"] == pytest.approx(latency_summary(nearest))
+    assert k_closest["per_topic"]["PSM1/measured_js"]["mean_ms"] > offline["latency"]["per_topic"][
+        "PSM1/measured_js"]["mean_ms"]
+    # A camera has one matched frame: the same in both columns.
+    assert k_closest["per_topic"]["image_right"] == offline["latency"]["per_topic"]["image_right"]
+    # The same column detached_match computed from its plan in memory, here read back from time_syn.
+    matched = result.report["latency_ms"]["all_topics"]
+    assert k_closest["all_topics"]["count"] == matched["count"]
+    assert k_closest["all_topics"]["mean_ms"] == pytest.approx(matched["mean_ms"])
+    assert k_closest["all_topics"]["p99_ms"] == pytest.approx(matched["p99_ms"])
+    histogram = report["latency_histogram"]
+    assert len(histogram["bin_edges_ms"]) == HISTOGRAM_BINS + 1
+    assert sum(histogram["counts"]["offline, 5 closest"]) == k_closest["all_topics"]["count"]
+    assert sum(histogram["counts"]["offline, nearest"]) == offline["latency"]["all_topics"]["count"]
+    assert histogram["bin_edges_ms"][-1] == pytest.approx(k_closest["all_topics"]["max_ms"])
+    assert "this offline, 5 closest" in text and "paper offline-matching, 5 closest" in text
+    assert "over the 5 closest samples" in text
+    written = json.loads((tmp_path / "out" / "sync_report.json").read_text())
+    assert written["latency_histogram"] == histogram
+    assert (tmp_path / "out" / "latency_histogram.png").read_bytes().startswith(PNG_SIGNATURE)
+
+
+def test_online_column_of_a_clip_with_known_camera_offsets(tmp_path):
+    spec = sync_clip_factory.make_sync_clip(tmp_path, latency_ms=45.0, seconds=0.5, size=(64, 48), hand_eye=False)
+    report, _, _ = sync_report.build_report(spec.path, plots=False, ground_truth=False)
+    online = report["variants"]["online"]["latency"]["per_topic"]
+    frames = report["variants"]["online"]["frames"]
+    # right is genlocked to left, side captured SIDE_PHASE_NS later, both with the same latency
+    assert online["image_right"] == pytest.approx({"count": frames, "mean_ms": 0.0, "std_ms": 0.0,
+                                                   "median_ms": 0.0, "p99_ms": 0.0, "max_ms": 0.0})
+    assert online["image_side"]["mean_ms"] == pytest.approx(sync_clip_factory.SIDE_PHASE_NS / 1e6)
+    assert online["image_side"]["std_ms"] == pytest.approx(0.0)
+    # kinematics: the 1 kHz tick nearest the left stamp, so at most half a period away
+    assert 0 < online["PSM1/measured_js"]["max_ms"] <= 0.5
+    assert "latency_k_closest" not in report["variants"]["online"]
+    assert list(report["latency_histogram"]["counts"]) == ["online, nearest"]

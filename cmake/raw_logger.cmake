@@ -10,7 +10,7 @@ add_library(surgsync_offline
   src/offline/posix_file.cpp
   src/offline/raw_kinematics_writer.cpp
   src/offline/video_encoder.cpp)
-target_link_libraries(surgsync_offline PUBLIC surgsync_image_frame ${OpenCV_LIBRARIES}
+target_link_libraries(surgsync_offline PUBLIC surgsync_dvrk surgsync_image_frame ${OpenCV_LIBRARIES}
   nlohmann_json::nlohmann_json Threads::Threads)
 
 if(CATKIN_ENABLE_TESTING)

@@ -26,7 +26,7 @@ add_library(surgsync_recorder_common
   src/recorder/stream_table.cpp
   src/recorder/subscriber_set.cpp)
 target_include_directories(surgsync_recorder_common PUBLIC ${topic_tools_INCLUDE_DIRS})
-target_link_libraries(surgsync_recorder_common PUBLIC surgsync_image_frame
+target_link_libraries(surgsync_recorder_common PUBLIC surgsync_dvrk surgsync_image_frame
   ${catkin_LIBRARIES} ${topic_tools_LIBRARIES} ${OpenCV_LIBRARIES} nlohmann_json::nlohmann_json yaml-cpp
   Threads::Threads)
 add_dependencies(surgsync_recorder_common ${catkin_EXPORTED_TARGETS})

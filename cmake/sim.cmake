@@ -10,6 +10,7 @@ add_library(surgsync_sim
   src/sim/trajectory.cpp
   src/sim/time_code.cpp
   src/sim/camera_model.cpp
+  src/sim/dvrk_topics.cpp
   src/sim/jpeg_replay.cpp
   src/sim/scene_renderer.cpp
   src/sim/schedule.cpp
@@ -18,7 +19,7 @@ add_library(surgsync_sim
   src/sim/tissue_contact.cpp
   src/sim/topic_rate.cpp)
 target_compile_options(surgsync_sim PRIVATE -ffp-contract=off)
-target_link_libraries(surgsync_sim ${OpenCV_LIBRARIES} yaml-cpp)
+target_link_libraries(surgsync_sim surgsync_dvrk ${OpenCV_LIBRARIES} yaml-cpp)
 
 # ROS node classes and the thin mains.
 add_library(surgsync_sim_nodes

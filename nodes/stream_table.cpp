@@ -7,7 +7,6 @@
 //                [--side-image-transport raw|compressed] [--contact-arms PSM1,PSM2] [--codec mjpeg]
 #include <cstring>
 #include <iostream>
-#include <sstream>
 #include <string>
 #include <vector>
 
@@ -19,16 +18,6 @@
 namespace {
 
 namespace rec = surgsync::recorder;
-
-std::vector<std::string> splitList(const std::string& text) {
-  std::vector<std::string> out;
-  std::string item;
-  std::istringstream in(text);
-  while (std::getline(in, item, ',')) {
-    if (!item.empty()) out.push_back(item);
-  }
-  return out;
-}
 
 int fail(const std::string& message) {
   std::cerr << "stream_table: " << message << "\n";
@@ -54,9 +43,9 @@ int main(int argc, char** argv) {
     if (i + 1 >= argc) return fail("option " + flag + " needs a value (or is unknown)");
     const std::string value = argv[++i];
     if (flag == "--arms") {
-      selection.arms = splitList(value);
+      selection.arms = surgsync::dvrk::splitList(value);
     } else if (flag == "--contact-arms") {
-      selection.contact_arms = splitList(value);
+      selection.contact_arms = surgsync::dvrk::splitList(value);
     } else if (flag == "--camera-ns") {
       selection.camera_ns = value;
     } else if (flag == "--side-ns") {

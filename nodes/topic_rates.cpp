@@ -9,12 +9,12 @@
 #include <map>
 #include <memory>
 #include <mutex>
-#include <sstream>
 
 #include <nlohmann/json.hpp>
 #include <ros/ros.h>
 #include <topic_tools/shape_shifter.h>
 
+#include "surgsync/dvrk/interface.h"
 #include "surgsync/sim/header_stamp.h"
 #include "surgsync/sim/param_helpers.h"
 #include "surgsync/sim/sim_clock.h"
@@ -27,13 +27,6 @@ struct Measured {
   surgsync::sim::TopicRateMeter meter;
   ros::Subscriber subscriber;
 };
-
-std::vector<std::string> splitWords(const std::string& text) {
-  std::istringstream words(text);
-  std::vector<std::string> out;
-  for (std::string w; words >> w;) out.push_back(w);
-  return out;
-}
 
 std::string formatRate(const std::optional<double>& hz) {
   if (!hz) return "-";
@@ -50,7 +43,7 @@ int main(int argc, char** argv) {
   ros::NodeHandle nh, pnh("~");
   const double duration_s = readParam<double>(pnh, "duration_s", 5.0);
   const double settle_s = readParam<double>(pnh, "settle_s", 1.0);
-  const std::vector<std::string> wanted = splitWords(readParam<std::string>(pnh, "topics", ""));
+  const std::vector<std::string> wanted = surgsync::dvrk::splitList(readParam<std::string>(pnh, "topics", ""));
   const std::string json_path = readParam<std::string>(pnh, "json", "");
   if (!(duration_s > 0)) {
     ROS_FATAL("~duration_s must be > 0");

@@ -20,9 +20,9 @@ bool appendGroup(const Container& source, uint32_t count, std::vector<double>* v
 
 }  // namespace
 
-KinLogLayout layoutOfFirstSample(KinMessageType type, const recorder::KinematicSample& sample) {
+KinLogLayout layoutOfFirstSample(dvrk::MessageKind type, const recorder::KinematicSample& sample) {
   const auto* joints = std::get_if<recorder::JointStateData>(&sample.data);
-  if (type != KinMessageType::JointState || !joints) return kinLogLayoutFor(type, 0);
+  if (type != dvrk::MessageKind::kJointState || !joints) return kinLogLayoutFor(type, 0);
   return {type,
           {static_cast<uint32_t>(joints->position.size()), static_cast<uint32_t>(joints->velocity.size()),
            static_cast<uint32_t>(joints->effort.size())}};
@@ -39,21 +39,21 @@ bool kinematicRecordValues(const recorder::KinematicSample& sample, const KinLog
           const bool position = appendGroup(data.position, counts.at(0), values);
           const bool velocity = appendGroup(data.velocity, counts.at(1), values);
           const bool effort = appendGroup(data.effort, counts.at(2), values);
-          return layout.message_type == KinMessageType::JointState && position && velocity && effort;
+          return layout.message_type == dvrk::MessageKind::kJointState && position && velocity && effort;
         } else if constexpr (std::is_same_v<Data, recorder::PoseData>) {
           appendGroup(data.position, counts.at(0), values);
           appendGroup(data.orientation, counts.at(1), values);
-          return layout.message_type == KinMessageType::Pose;
+          return layout.message_type == dvrk::MessageKind::kPose;
         } else {
           appendGroup(data.linear, counts.at(0), values);
           appendGroup(data.angular, counts.at(1), values);
-          return layout.message_type == KinMessageType::Twist;
+          return layout.message_type == dvrk::MessageKind::kTwist;
         }
       },
       sample.data);
 }
 
-KinematicStreamLog::KinematicStreamLog(std::string path, std::string topic, KinMessageType type,
+KinematicStreamLog::KinematicStreamLog(std::string path, std::string topic, dvrk::MessageKind type,
                                        int64_t flush_period_ns)
     : path_(std::move(path)), topic_(std::move(topic)), type_(type), flush_period_ns_(flush_period_ns) {}
 
@@ -86,7 +86,7 @@ bool KinematicStreamLog::append(const recorder::ContactSample& sample, int64_t n
   if (!writer) return true;
   values_.assign(1, sample.in_contact ? 1.0 : 0.0);
   writer->append(sample.stamp_ns, sample.receive_ns, values_, now_ns);
-  return type_ == KinMessageType::Contact;
+  return type_ == dvrk::MessageKind::kContact;
 }
 
 void KinematicStreamLog::flush() {

@@ -41,16 +41,18 @@ size_t KinLogLayout::valueCount() const {
 
 size_t KinLogLayout::recordBytes() const { return kKinLogRecordStampBytes + 8 * valueCount(); }
 
-KinLogLayout kinLogLayoutFor(KinMessageType type, uint32_t joint_count) {
+KinLogLayout kinLogLayoutFor(dvrk::MessageKind type, uint32_t joint_count) {
   switch (type) {
-    case KinMessageType::JointState:
+    case dvrk::MessageKind::kJointState:
       return {type, {joint_count, joint_count, joint_count}};
-    case KinMessageType::Pose:
+    case dvrk::MessageKind::kPose:
       return {type, {3, 4}};
-    case KinMessageType::Twist:
+    case dvrk::MessageKind::kTwist:
       return {type, {3, 3}};
-    case KinMessageType::Contact:
+    case dvrk::MessageKind::kContact:
       return {type, {1}};
+    case dvrk::MessageKind::kImage:
+      break;
   }
   throw std::invalid_argument("unknown kinematic message type");
 }

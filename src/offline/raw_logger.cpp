@@ -48,35 +48,6 @@ double rateHz(uint64_t count, int64_t first_ns, int64_t last_ns) {
   return static_cast<double>(count - 1) / recorder::nsToSec(last_ns - first_ns);
 }
 
-const char* kindName(SampleKind kind) {
-  switch (kind) {
-    case SampleKind::kJointState:
-      return "joint_state";
-    case SampleKind::kPose:
-      return "pose";
-    case SampleKind::kTwist:
-      return "twist";
-    case SampleKind::kImage:
-      return "image";
-    case SampleKind::kContact:
-      return "contact";
-  }
-  return "unknown";
-}
-
-KinMessageType kinMessageTypeOf(SampleKind kind) {
-  switch (kind) {
-    case SampleKind::kJointState:
-      return KinMessageType::JointState;
-    case SampleKind::kPose:
-      return KinMessageType::Pose;
-    case SampleKind::kTwist:
-      return KinMessageType::Twist;
-    default:
-      return KinMessageType::Contact;
-  }
-}
-
 // "jaw/measured_js" -> "jaw_measured_js": the key of surgsync.clip.schema.KINEMATIC_TOPICS.
 std::string clipTopicOf(const StreamSpec& spec) {
   if (spec.camera_row) return spec.camera_row->name;
@@ -99,7 +70,7 @@ bool makeDir(const std::string& path) { return ::mkdir(path.c_str(), 0755) == 0 
 }  // namespace
 
 nlohmann::json streamManifestEntry(const StreamSpec& spec, const std::string& codec) {
-  nlohmann::json entry = {{"id", spec.id},     {"topic", spec.topic},   {"kind", kindName(spec.kind)},
+  nlohmann::json entry = {{"id", spec.id},     {"topic", spec.topic},   {"kind", dvrk::messageKindName(spec.kind)},
                           {"arm", spec.arm},   {"required", spec.required}, {"clip_topic", clipTopicOf(spec)}};
   if (spec.kind == SampleKind::kImage) {
     const std::string stem = spec.camera_row->raw_video_stem;
@@ -236,7 +207,7 @@ bool RawLogger::start() {
             });
       } else {
         kinematic_logs_[spec.index] = std::make_unique<KinematicStreamLog>(
-            raw_dir_ + "/" + kinFileOf(spec), spec.topic, kinMessageTypeOf(spec.kind), flush_period_ns);
+            raw_dir_ + "/" + kinFileOf(spec), spec.topic, spec.kind, flush_period_ns);  // never kImage here
       }
     }
     writeStartFiles();

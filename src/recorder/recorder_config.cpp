@@ -92,16 +92,6 @@ std::map<std::string, std::string> readToolsParam(const ros::NodeHandle& nh, std
 
 }  // namespace
 
-std::vector<std::string> splitList(const std::string& text) {
-  std::vector<std::string> out;
-  std::string normalized = text;
-  std::replace(normalized.begin(), normalized.end(), ',', ' ');
-  std::istringstream stream(normalized);
-  std::string item;
-  while (stream >> item) out.push_back(item);
-  return out;
-}
-
 std::string expandHome(const std::string& path) {
   if (path == "~" || path.rfind("~/", 0) == 0) {
     const char* home = std::getenv("HOME");

@@ -5,37 +5,6 @@
 namespace surgsync {
 namespace recorder {
 
-const char* armBlockName(ArmBlock block) {
-  switch (block) {
-    case ArmBlock::kMeasured: return "measured_data";
-    case ArmBlock::kSetpoint: return "setpoint_data";
-    case ArmBlock::kJaw: return "jaw";
-  }
-  return "";
-}
-
-const std::vector<ArmTopicRow>& armTopicTable() {
-  static const std::vector<ArmTopicRow> table = {
-      {"measured_js", SampleKind::kJointState, ArmBlock::kMeasured, "measured_js",
-       "measured_js_stamp", false},
-      {"measured_cp", SampleKind::kPose, ArmBlock::kMeasured, "measured_cp", "measured_cp_stamp",
-       false},
-      {"measured_cv", SampleKind::kTwist, ArmBlock::kMeasured, "measured_cv", "measured_cv_stamp",
-       false},
-      {"local/measured_cp", SampleKind::kPose, ArmBlock::kMeasured, "local_measured_cp",
-       "local_measured_cp_stamp", false},
-      {"setpoint_js", SampleKind::kJointState, ArmBlock::kSetpoint, "setpoint_js",
-       "setpoint_js_stamp", false},
-      {"setpoint_cp", SampleKind::kPose, ArmBlock::kSetpoint, "setpoint_cp", "setpoint_cp_stamp",
-       false},
-      {"jaw/measured_js", SampleKind::kJointState, ArmBlock::kJaw, "measured_data",
-       "measured_stamp", true},
-      {"jaw/setpoint_js", SampleKind::kJointState, ArmBlock::kJaw, "setpoint_data",
-       "setpoint_stamp", true},
-  };
-  return table;
-}
-
 const std::vector<CameraRow>& cameraTable() {
   static const std::vector<CameraRow> table = {
       {CameraId::kLeft, "left", false, "left/", "image/left", "image/left", "left",
@@ -70,38 +39,6 @@ const CameraRow& cameraRow(CameraId id) {
   return cameraTable().front();
 }
 
-const std::vector<std::string>& knownArms() {
-  static const std::vector<std::string> arms = {"PSM1", "PSM2", "PSM3", "ECM"};
-  return arms;
-}
-
-bool isKnownArm(const std::string& arm) {
-  const auto& arms = knownArms();
-  return std::find(arms.begin(), arms.end(), arm) != arms.end();
-}
-
-bool isPsm(const std::string& arm) { return arm.rfind("PSM", 0) == 0 && isKnownArm(arm); }
-
-std::string joinTopic(const std::string& ns, const std::string& name) {
-  std::string out = ns;
-  if (out.empty() || out.front() != '/') out.insert(out.begin(), '/');
-  while (out.size() > 1 && out.back() == '/') out.pop_back();
-  if (out != "/") out += '/';
-  std::string tail = name;
-  while (!tail.empty() && tail.front() == '/') tail.erase(tail.begin());
-  return out + tail;
-}
-
-namespace {
-
-std::string flatName(const std::string& text) {
-  std::string out = text;
-  std::replace(out.begin(), out.end(), '/', '_');
-  return out;
-}
-
-}  // namespace
-
 std::vector<StreamSpec> buildStreams(const StreamSelection& selection) {
   std::vector<StreamSpec> streams;
   auto add = [&streams](StreamSpec spec) {
@@ -127,26 +64,26 @@ std::vector<StreamSpec> buildStreams(const StreamSelection& selection) {
   }
   for (const std::string& arm : selection.arms) {
     for (const ArmTopicRow& row : armTopicTable()) {
-      if (row.psm_only && !isPsm(arm)) continue;
+      if (!dvrk::armHasTopic(arm, row)) continue;
       StreamSpec spec;
       spec.id = arm + "/" + row.topic_suffix;
-      spec.topic = joinTopic(arm, row.topic_suffix);
+      spec.topic = dvrk::armTopicName(arm, row);
       spec.kind = row.kind;
       spec.arm = arm;
       spec.arm_row = &row;
       spec.required = true;
-      spec.file_stem = flatName(spec.id);
+      spec.file_stem = dvrk::flatFileStem(spec.id);
       add(spec);
     }
   }
   for (const std::string& arm : selection.contact_arms) {
     StreamSpec spec;
     spec.id = arm + "/contact";
-    spec.topic = joinTopic(arm, "contact");
+    spec.topic = dvrk::contactStateTopic(arm);
     spec.kind = SampleKind::kContact;
     spec.arm = arm;
     spec.required = false;
-    spec.file_stem = flatName(spec.id);
+    spec.file_stem = dvrk::flatFileStem(spec.id);
     add(spec);
   }
   return streams;

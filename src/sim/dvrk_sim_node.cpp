@@ -97,25 +97,8 @@ bool DvrkSimNode::configure() {
   for (Arm arm : *arm_list) {
     const ArmSpec& spec = armSpec(arm);
     SimulatedArm simulated{&spec, ArmTrajectory(arm, seed_), {}, {}, {}, {}, std::nullopt, {}, 0, 0};
-    const std::string prefix = std::string("/") + spec.name + "/";
     const std::string frame_id = std::string(spec.name) + "_base";
-    for (const ArmTopicSpec& topic : kArmTopics) {
-      if (topic.psm_only && !spec.is_psm) continue;
-      const std::string name = prefix + topic.name;
-      ros::Publisher& pub = simulated.publishers[static_cast<size_t>(topic.topic)];
-      // 1 s at 1 kHz: a subscriber stalled by a loaded machine (seen: 116 ms) loses nothing.
-      constexpr uint32_t kQueue = 1000;
-      switch (topic.type) {
-        case ArmTopicType::kJointState: pub = nh_.advertise<sensor_msgs::JointState>(name, kQueue); break;
-        case ArmTopicType::kTwist: pub = nh_.advertise<geometry_msgs::TwistStamped>(name, kQueue); break;
-        case ArmTopicType::kCartesianPose:
-          pub = publish_transform_ ? nh_.advertise<geometry_msgs::TransformStamped>(name, kQueue)
-                                   : nh_.advertise<geometry_msgs::PoseStamped>(name, kQueue);
-          break;
-      }
-      simulated.log_ids[static_cast<size_t>(topic.topic)] = static_cast<uint32_t>(log_topics.size());
-      log_topics.push_back(name);
-    }
+    advertiseArm(simulated, &log_topics);
     simulated.joint_msg = makeJointState(jointNames(arm), frame_id);
     simulated.jaw_msg = makeJointState({"jaw"}, frame_id);
     if (spec.is_psm) {
@@ -126,10 +109,6 @@ bool DvrkSimNode::configure() {
         ROS_FATAL("%s (set ~hand_eye_dir)", err.what());
         return false;
       }
-      const std::string topic = contactTopic(spec.name);
-      simulated.contact_publisher = nh_.advertise<sensor_msgs::Joy>(topic, 10, /*latch=*/false);
-      simulated.contact_log_id = static_cast<uint32_t>(log_topics.size());
-      log_topics.push_back(topic);
     }
     arms_.push_back(std::move(simulated));
   }
@@ -146,6 +125,37 @@ bool DvrkSimNode::configure() {
   ROS_INFO("dvrk_sim: %zu arms, %zu topics at %.1f Hz, seed %llu, cp as %s", arms_.size(),
            log_topics.size(), rate_hz_, static_cast<unsigned long long>(seed_), cp_type.c_str());
   return true;
+}
+
+void DvrkSimNode::advertiseArm(SimulatedArm& arm, std::vector<std::string>* log_topics) {
+  for (const PlannedTopic& topic : plannedTopics(*arm.spec)) {
+    const auto log_id = static_cast<uint32_t>(log_topics->size());
+    log_topics->push_back(topic.name);
+    if (!topic.row) {  // the contact digital input: an event on change, no backlog to keep
+      arm.contact_publisher = nh_.advertise<sensor_msgs::Joy>(topic.name, 10, /*latch=*/false);
+      arm.contact_log_id = log_id;
+      continue;
+    }
+    const auto index = static_cast<size_t>(topic.row->id);
+    arm.publishers[index] = advertiseKind(topic.kind, topic.name);
+    arm.log_ids[index] = log_id;
+  }
+}
+
+ros::Publisher DvrkSimNode::advertiseKind(dvrk::MessageKind kind, const std::string& name) {
+  // 1 s at 1 kHz: a subscriber stalled by a loaded machine (seen: 116 ms) loses nothing.
+  constexpr uint32_t kQueue = 1000;
+  switch (kind) {
+    case dvrk::MessageKind::kJointState: return nh_.advertise<sensor_msgs::JointState>(name, kQueue);
+    case dvrk::MessageKind::kTwist: return nh_.advertise<geometry_msgs::TwistStamped>(name, kQueue);
+    case dvrk::MessageKind::kPose:
+      return publish_transform_ ? nh_.advertise<geometry_msgs::TransformStamped>(name, kQueue)
+                                : nh_.advertise<geometry_msgs::PoseStamped>(name, kQueue);
+    case dvrk::MessageKind::kContact:
+    case dvrk::MessageKind::kImage:
+      break;  // not arm kinematics: the table has no such arm row
+  }
+  return ros::Publisher();
 }
 
 void DvrkSimNode::record(uint32_t log_id, int64_t stamp_ns, int64_t sample_ns) {

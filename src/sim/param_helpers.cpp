@@ -5,20 +5,15 @@
 
 #include <ros/package.h>
 
+#include "surgsync/dvrk/interface.h"
 #include "surgsync/sim/camera_model.h"
 
 namespace surgsync {
 namespace sim {
 
 std::optional<std::vector<Arm>> parseArmList(const std::string& text, const std::string& param) {
-  std::string spaced = text;
-  for (char& c : spaced) {
-    if (c == ',') c = ' ';
-  }
-  std::istringstream words(spaced);
   std::vector<Arm> arms;
-  std::string word;
-  while (words >> word) {
+  for (const std::string& word : dvrk::splitList(text)) {
     const std::optional<Arm> arm = armFromName(word);
     if (!arm) {
       ROS_FATAL("~%s: unknown arm '%s' (use PSM1, PSM2, PSM3, ECM)", param.c_str(), word.c_str());
@@ -44,6 +39,19 @@ bool parseOptionalArm(const std::string& text, const std::string& param, std::op
               text.c_str());
     return false;
   }
+  return true;
+}
+
+bool readOperatorProfile(ros::NodeHandle& private_nh, const char* node, OperatorProfile* profile) {
+  const std::string name = readParam<std::string>(private_nh, "operator_profile", "none");
+  const int seed = readParam<int>(private_nh, "operator_seed", 0);
+  const std::optional<OperatorProfile> found = operatorProfile(name, static_cast<uint64_t>(seed));
+  if (!found) {
+    ROS_FATAL("%s: ~operator_profile must be one of %s, got '%s'", node, operatorProfileNames(),
+              name.c_str());
+    return false;
+  }
+  *profile = *found;
   return true;
 }
 

@@ -36,15 +36,15 @@ size_t fileSize(const std::string& path) {
 
 TEST(KinematicStreamLog, LayoutFollowsTheFirstJointState) {
   // The dVRK may publish an empty effort array: that group is 0 long, not NaN-padded.
-  const KinLogLayout layout = layoutOfFirstSample(KinMessageType::JointState, jointSample(1, {1, 2}, {3, 4}, {}));
+  const KinLogLayout layout = layoutOfFirstSample(surgsync::dvrk::MessageKind::kJointState, jointSample(1, {1, 2}, {3, 4}, {}));
   EXPECT_EQ(layout.group_counts, (std::vector<uint32_t>{2, 2, 0}));
   KinematicSample pose;
   pose.data = PoseData{};
-  EXPECT_EQ(layoutOfFirstSample(KinMessageType::Pose, pose).group_counts, (std::vector<uint32_t>{3, 4}));
+  EXPECT_EQ(layoutOfFirstSample(surgsync::dvrk::MessageKind::kPose, pose).group_counts, (std::vector<uint32_t>{3, 4}));
 }
 
 TEST(KinematicStreamLog, ShorterMessageIsPaddedWithNanAndReported) {
-  const KinLogLayout layout = kinLogLayoutFor(KinMessageType::JointState, 3);
+  const KinLogLayout layout = kinLogLayoutFor(surgsync::dvrk::MessageKind::kJointState, 3);
   std::vector<double> values;
   EXPECT_TRUE(kinematicRecordValues(jointSample(1, {1, 2, 3}, {4, 5, 6}, {7, 8, 9}), layout, &values));
   EXPECT_EQ(values, (std::vector<double>{1, 2, 3, 4, 5, 6, 7, 8, 9}));
@@ -58,15 +58,15 @@ TEST(KinematicStreamLog, TwistAndPoseValuesInGroupOrder) {
   KinematicSample twist;
   twist.data = TwistData{{{1, 2, 3}}, {{4, 5, 6}}};
   std::vector<double> values;
-  EXPECT_TRUE(kinematicRecordValues(twist, kinLogLayoutFor(KinMessageType::Twist, 0), &values));
+  EXPECT_TRUE(kinematicRecordValues(twist, kinLogLayoutFor(surgsync::dvrk::MessageKind::kTwist, 0), &values));
   EXPECT_EQ(values, (std::vector<double>{1, 2, 3, 4, 5, 6}));
-  EXPECT_FALSE(kinematicRecordValues(twist, kinLogLayoutFor(KinMessageType::Pose, 0), &values));
+  EXPECT_FALSE(kinematicRecordValues(twist, kinLogLayoutFor(surgsync::dvrk::MessageKind::kPose, 0), &values));
 }
 
 TEST(KinematicStreamLog, FileIsCreatedAtTheFirstSampleAndCounts) {
   const std::string path = ::testing::TempDir() + "/stream_log_js.bin";
   std::remove(path.c_str());
-  KinematicStreamLog log(path, "/PSM1/jaw/measured_js", KinMessageType::JointState, 100000000);
+  KinematicStreamLog log(path, "/PSM1/jaw/measured_js", surgsync::dvrk::MessageKind::kJointState, 100000000);
   EXPECT_FALSE(std::ifstream(path).good()) << "no file before the first sample";
   EXPECT_TRUE(log.append(jointSample(10, {0.5}, {0.1}, {0.0}), 0));
   EXPECT_FALSE(log.append(jointSample(20, {0.6}, {}, {0.0}), 1));
@@ -81,7 +81,7 @@ TEST(KinematicStreamLog, FileIsCreatedAtTheFirstSampleAndCounts) {
 
 TEST(KinematicStreamLog, ContactStateIsOneOrZero) {
   const std::string path = ::testing::TempDir() + "/stream_log_contact.bin";
-  KinematicStreamLog log(path, "/PSM1/contact", KinMessageType::Contact, 100000000);
+  KinematicStreamLog log(path, "/PSM1/contact", surgsync::dvrk::MessageKind::kContact, 100000000);
   EXPECT_TRUE(log.append(ContactSample{5, 6, true}, 0));
   EXPECT_TRUE(log.append(ContactSample{7, 8, false}, 0));
   log.close();
@@ -89,7 +89,7 @@ TEST(KinematicStreamLog, ContactStateIsOneOrZero) {
 }
 
 TEST(KinematicStreamLog, AFileThatCannotBeCreatedIsLatchedNotThrown) {
-  KinematicStreamLog log("/nonexistent-dir/contact.bin", "/PSM1/contact", KinMessageType::Contact, 100000000);
+  KinematicStreamLog log("/nonexistent-dir/contact.bin", "/PSM1/contact", surgsync::dvrk::MessageKind::kContact, 100000000);
   ContactSample sample;
   sample.stamp_ns = 10;
   sample.in_contact = true;

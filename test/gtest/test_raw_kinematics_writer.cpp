@@ -24,7 +24,6 @@
 #include "surgsync/offline/raw_kinematics_writer.h"
 #include "surgsync/recorder/file_io.h"
 
-using surgsync::offline::KinMessageType;
 using surgsync::offline::RawKinematicsWriter;
 using surgsync::offline::kinLogLayoutFor;
 
@@ -85,7 +84,7 @@ TEST(RawKinematicsWriter, HeaderMatchesTheDocumentedLayout) {
   const std::string path = tempPath("header.bin");
   const std::string topic = "/PSM1/measured_js";
   {
-    RawKinematicsWriter writer(path, topic, kinLogLayoutFor(KinMessageType::JointState, 6), kFlushPeriodNs);
+    RawKinematicsWriter writer(path, topic, kinLogLayoutFor(surgsync::dvrk::MessageKind::kJointState, 6), kFlushPeriodNs);
     writer.close();
   }
   const auto bytes = readBytes(path);
@@ -105,7 +104,7 @@ TEST(RawKinematicsWriter, HeaderMatchesTheDocumentedLayout) {
 
 TEST(RawKinematicsWriter, RecordsAreLittleEndianStampsThenValues) {
   const std::string path = tempPath("records.bin");
-  RawKinematicsWriter writer(path, "/ECM/measured_cp", kinLogLayoutFor(KinMessageType::Pose, 0), kFlushPeriodNs);
+  RawKinematicsWriter writer(path, "/ECM/measured_cp", kinLogLayoutFor(surgsync::dvrk::MessageKind::kPose, 0), kFlushPeriodNs);
   writer.append(1700000000123456789, 1700000000124000000, {0.1, -0.2, 0.3, 0.0, 0.0, 0.0, 1.0}, 0);
   writer.append(1700000000124456789, 1700000000125000000,
                 {0.4, 0.5, std::numeric_limits<double>::quiet_NaN(), 0.0, 0.0, 1.0, 0.0}, 1);
@@ -129,7 +128,7 @@ TEST(RawKinematicsWriter, RecordsAreLittleEndianStampsThenValues) {
 // On disk:   header only until c  (c is 100 ms after a: everything is flushed)
 TEST(RawKinematicsWriter, FlushesOnceTheOldestRecordIsAFlushPeriodOld) {
   const std::string path = tempPath("flush.bin");
-  RawKinematicsWriter writer(path, "/PSM1/contact", kinLogLayoutFor(KinMessageType::Contact, 0), kFlushPeriodNs);
+  RawKinematicsWriter writer(path, "/PSM1/contact", kinLogLayoutFor(surgsync::dvrk::MessageKind::kContact, 0), kFlushPeriodNs);
   const off_t header_size = fileSize(path);
   writer.append(1, 1, {1.0}, 0);
   writer.append(2, 2, {0.0}, 50000000);
@@ -143,13 +142,13 @@ TEST(RawKinematicsWriter, FlushesOnceTheOldestRecordIsAFlushPeriodOld) {
 }
 
 TEST(RawKinematicsWriter, RejectsAWrongValueCount) {
-  RawKinematicsWriter writer(tempPath("count.bin"), "/x", kinLogLayoutFor(KinMessageType::Twist, 0), kFlushPeriodNs);
+  RawKinematicsWriter writer(tempPath("count.bin"), "/x", kinLogLayoutFor(surgsync::dvrk::MessageKind::kTwist, 0), kFlushPeriodNs);
   EXPECT_THROW(writer.append(1, 1, {1.0, 2.0}, 0), std::invalid_argument);
 }
 
 TEST(RawKinematicsWriter, UnwritablePathThrowsNamingIt) {
   try {
-    RawKinematicsWriter writer("/nonexistent-dir/x.bin", "/x", kinLogLayoutFor(KinMessageType::Contact, 0),
+    RawKinematicsWriter writer("/nonexistent-dir/x.bin", "/x", kinLogLayoutFor(surgsync::dvrk::MessageKind::kContact, 0),
                                kFlushPeriodNs);
     FAIL() << "expected an exception";
   } catch (const std::runtime_error& error) {
@@ -161,7 +160,7 @@ TEST(RawKinematicsWriter, UnwritablePathThrowsNamingIt) {
 // callback or timer thread: it is latched, what was flushed stays, later records are counted lost.
 TEST(RawKinematicsWriter, WriteErrorIsLatchedNotThrownAndFlushedRecordsStay) {
   const std::string path = tempPath("full.bin");
-  RawKinematicsWriter writer(path, "/PSM1/contact", kinLogLayoutFor(KinMessageType::Contact, 0), kFlushPeriodNs);
+  RawKinematicsWriter writer(path, "/PSM1/contact", kinLogLayoutFor(surgsync::dvrk::MessageKind::kContact, 0), kFlushPeriodNs);
   const off_t header_size = fileSize(path);
   writer.append(1, 1, {1.0}, 0);
   writer.append(2, 2, {0.0}, 0);
@@ -211,7 +210,7 @@ TEST(WriteFailureStopReason, NamesAFullDiskAsSuch) {
 // The fixture for the Python reader (test_rawlog_cpp_roundtrip.py): values it recomputes.
 TEST(RawKinematicsWriter, WritesFileForPythonReader) {
   const std::string path = tempPath("cpp_joint_state.bin");
-  RawKinematicsWriter writer(path, "/PSM2/measured_js", kinLogLayoutFor(KinMessageType::JointState, 6),
+  RawKinematicsWriter writer(path, "/PSM2/measured_js", kinLogLayoutFor(surgsync::dvrk::MessageKind::kJointState, 6),
                              kFlushPeriodNs);
   for (int i = 0; i < 100; ++i) {
     std::vector<double> values(18);

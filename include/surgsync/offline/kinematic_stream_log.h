@@ -21,7 +21,7 @@ bool kinematicRecordValues(const recorder::KinematicSample& sample, const KinLog
 // The layout a topic's first sample fixes: for joint states the length of each of position,
 // velocity and effort as that message has them (the dVRK may leave effort empty: that group is then
 // 0 long, not NaN-filled); the fixed layout for the other types.
-KinLogLayout layoutOfFirstSample(KinMessageType type, const recorder::KinematicSample& sample);
+KinLogLayout layoutOfFirstSample(dvrk::MessageKind type, const recorder::KinematicSample& sample);
 
 struct KinematicStreamStats {
   uint64_t samples = 0;
@@ -35,7 +35,7 @@ struct KinematicStreamStats {
 
 class KinematicStreamLog {
  public:
-  KinematicStreamLog(std::string path, std::string topic, KinMessageType type, int64_t flush_period_ns);
+  KinematicStreamLog(std::string path, std::string topic, dvrk::MessageKind type, int64_t flush_period_ns);
 
   // Thread-safe. Returns false when the sample's lengths did not match the log's layout (the
   // caller warns, throttled); the record is written either way. Never throws on a write error
@@ -53,11 +53,11 @@ class KinematicStreamLog {
 
   std::string path_;
   std::string topic_;
-  KinMessageType type_;
+  dvrk::MessageKind type_;
   int64_t flush_period_ns_;
   mutable std::mutex mutex_;
   std::unique_ptr<RawKinematicsWriter> writer_;
-  KinLogLayout layout_{KinMessageType::Contact, {}};  // valid once writer_ exists
+  KinLogLayout layout_{dvrk::MessageKind::kContact, {}};  // valid once writer_ exists
   std::vector<double> values_;
   uint64_t length_mismatches_ = 0;
   std::string create_error_;  // creating the file failed (disk full at the first sample)

@@ -11,6 +11,8 @@
 #include <string>
 #include <vector>
 
+#include "surgsync/dvrk/interface.h"
+
 namespace surgsync {
 namespace offline {
 
@@ -20,11 +22,12 @@ constexpr size_t kKinLogMaxGroups = 4;
 constexpr size_t kKinLogFixedHeaderBytes = 40;
 constexpr size_t kKinLogRecordStampBytes = 16;  // header stamp ns + receive ns
 
-enum class KinMessageType : uint16_t { JointState = 1, Pose = 2, Twist = 3, Contact = 4 };
+// A log's message_type is dvrk::MessageKind, whose values are the format's codes (JointState 1,
+// Pose 2, Twist 3, Contact 4); kImage has no kinematic log.
 
 // Value counts of each group, in the type's fixed group order (see the format document).
 struct KinLogLayout {
-  KinMessageType message_type;
+  dvrk::MessageKind message_type;
   std::vector<uint32_t> group_counts;
 
   size_t valueCount() const;
@@ -33,7 +36,7 @@ struct KinLogLayout {
 
 // The group layout of a message type: JointState (position, velocity, effort) with joint_count
 // each; Pose (3, 4); Twist (3, 3); Contact (1). joint_count is ignored for the fixed types.
-KinLogLayout kinLogLayoutFor(KinMessageType type, uint32_t joint_count);
+KinLogLayout kinLogLayoutFor(dvrk::MessageKind type, uint32_t joint_count);
 
 // Serialized header for a topic (exposed for tests and for readers of the format).
 std::vector<char> encodeKinLogHeader(const KinLogLayout& layout, const std::string& topic);

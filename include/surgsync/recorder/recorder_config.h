@@ -53,8 +53,8 @@ std::string validateRecorderConfig(const RecorderConfig& config);
 bool readRecorderConfig(const ros::NodeHandle& private_nh, RecorderConfig* config,
                         std::string* error);
 
-// "a b,c" or a YAML list parameter -> {"a", "b", "c"}; shared helper for list-valued params.
-std::vector<std::string> splitList(const std::string& text);
+// "a b,c" -> {"a", "b", "c"}: the dVRK interface's one list splitting (dvrk/interface.h).
+using dvrk::splitList;
 // "~/x" -> "$HOME/x".
 std::string expandHome(const std::string& path);
 // True when `path` could be created or written: an existing writable directory, or a missing

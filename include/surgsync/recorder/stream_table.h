@@ -5,27 +5,23 @@
 #include <string>
 #include <vector>
 
+#include "surgsync/dvrk/interface.h"
+
 namespace surgsync {
 namespace recorder {
 
-enum class SampleKind { kJointState, kPose, kTwist, kImage, kContact };
-
-// Where a per-arm topic sits in the raw clip's kinematic/<ARM>/<i>.json and time_syn/<i>.json.
-enum class ArmBlock { kMeasured, kSetpoint, kJaw };
-// The block's key in the raw clip JSON: "measured_data", "setpoint_data", "jaw".
-const char* armBlockName(ArmBlock block);
-
-struct ArmTopicRow {
-  const char* topic_suffix;  // relative to /<ARM>/, e.g. "local/measured_cp"
-  SampleKind kind;
-  ArmBlock block;
-  const char* json_key;      // key in the block: "local_measured_cp"; jaw rows: "measured_data"
-  const char* stamp_key;     // key in time_syn's block: "local_measured_cp_stamp"
-  bool psm_only;
-};
-
-// The dVRK CRTK topics recorded for each arm (the dVRK 2.2+ CRTK interface).
-const std::vector<ArmTopicRow>& armTopicTable();
+// The arm rows, the message kind and the arm list are the dVRK interface table's
+// (surgsync/dvrk/interface.h), shared with the simulator; these names keep the recorders' code
+// short. SampleKind is dvrk::MessageKind, not an enum of its own.
+using SampleKind = dvrk::MessageKind;
+using dvrk::ArmBlock;
+using dvrk::armBlockName;
+using dvrk::ArmTopicRow;
+using dvrk::armTopicTable;
+using dvrk::isKnownArm;
+using dvrk::isPsm;
+using dvrk::joinTopic;
+using dvrk::knownArms;
 
 enum class CameraId { kLeft, kRight, kSide };
 
@@ -50,11 +46,6 @@ const char* imageTransportName(ImageTransport transport);  // "raw", "compressed
 // "raw" / "compressed" -> the value; false for anything else.
 bool parseImageTransport(const std::string& text, ImageTransport* out);
 const CameraRow& cameraRow(CameraId id);
-
-// The arms the recorders know, and which of them are PSMs.
-const std::vector<std::string>& knownArms();
-bool isKnownArm(const std::string& arm);
-bool isPsm(const std::string& arm);
 
 // Which streams a recording uses (set from parameters by RecorderConfig).
 struct StreamSelection {
@@ -85,9 +76,6 @@ struct StreamSpec {
 
 // Streams in a fixed order: cameras (left first), then per arm its table rows, then contact.
 std::vector<StreamSpec> buildStreams(const StreamSelection& selection);
-
-// Joins a namespace and a relative name into an absolute topic ("/endoscope" + "left/image_raw").
-std::string joinTopic(const std::string& ns, const std::string& name);
 
 }  // namespace recorder
 }  // namespace surgsync

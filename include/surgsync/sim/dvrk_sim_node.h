@@ -31,8 +31,8 @@ class DvrkSimNode {
   struct SimulatedArm {
     const ArmSpec* spec;
     ArmTrajectory trajectory;
-    std::array<ros::Publisher, kArmTopics.size()> publishers;
-    std::array<uint32_t, kArmTopics.size()> log_ids{};
+    std::array<ros::Publisher, kArmTopicCount> publishers;  // indexed by ArmTopic
+    std::array<uint32_t, kArmTopicCount> log_ids{};
     sensor_msgs::JointState joint_msg;
     sensor_msgs::JointState jaw_msg;
     std::optional<TissueContact> contact;
@@ -41,6 +41,9 @@ class DvrkSimNode {
     int64_t published_samples = 0;
   };
 
+  // Advertises the arm's topics of the dVRK interface table and names them in *log_topics.
+  void advertiseArm(SimulatedArm& arm, std::vector<std::string>* log_topics);
+  ros::Publisher advertiseKind(dvrk::MessageKind kind, const std::string& name);
   void publishSample(SimulatedArm& arm, int64_t k, int64_t sample_ns);
   void publishJointState(SimulatedArm& arm, ArmTopic topic, sensor_msgs::JointState& msg,
                          int64_t stamp_ns, int64_t sample_ns);

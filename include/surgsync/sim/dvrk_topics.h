@@ -1,45 +1,27 @@
-// The one table of per-arm dVRK topics the simulator publishes (names relative to /<ARM>/).
+// The topics the simulated dVRK publishes for an arm, planned from the dVRK interface table
+// (surgsync/dvrk/interface.h) that the recorders subscribe from: the simulator has no topic list
+// of its own. No ROS: test_dvrk_interface compares this plan with the recorders' streams.
 #pragma once
-#include <array>
 #include <string>
+#include <vector>
+
+#include "surgsync/dvrk/interface.h"
+#include "surgsync/sim/trajectory.h"
 
 namespace surgsync {
 namespace sim {
 
-enum class ArmTopic {
-  kMeasuredJs,
-  kSetpointJs,
-  kMeasuredCp,
-  kSetpointCp,
-  kLocalMeasuredCp,
-  kMeasuredCv,
-  kJawMeasuredJs,
-  kJawSetpointJs,
+using dvrk::ArmTopic;
+using dvrk::kArmTopicCount;
+
+struct PlannedTopic {
+  std::string name;  // absolute: "/PSM1/measured_js", "/IO/IO1/PSM1_contact"
+  dvrk::MessageKind kind;
+  const dvrk::ArmTopicRow* row;  // the table row; nullptr for the contact input
 };
 
-enum class ArmTopicType { kJointState, kCartesianPose, kTwist };
-
-struct ArmTopicSpec {
-  ArmTopic topic;
-  const char* name;
-  ArmTopicType type;
-  bool psm_only;
-};
-
-constexpr std::array<ArmTopicSpec, 8> kArmTopics{{
-    {ArmTopic::kMeasuredJs, "measured_js", ArmTopicType::kJointState, false},
-    {ArmTopic::kSetpointJs, "setpoint_js", ArmTopicType::kJointState, false},
-    {ArmTopic::kMeasuredCp, "measured_cp", ArmTopicType::kCartesianPose, false},
-    {ArmTopic::kSetpointCp, "setpoint_cp", ArmTopicType::kCartesianPose, false},
-    {ArmTopic::kLocalMeasuredCp, "local/measured_cp", ArmTopicType::kCartesianPose, false},
-    {ArmTopic::kMeasuredCv, "measured_cv", ArmTopicType::kTwist, false},
-    {ArmTopic::kJawMeasuredJs, "jaw/measured_js", ArmTopicType::kJointState, true},
-    {ArmTopic::kJawSetpointJs, "jaw/setpoint_js", ArmTopicType::kJointState, true},
-}};
-
-inline std::string contactTopic(const std::string& arm_name) {
-  return "/IO/IO1/" + arm_name + "_contact";
-}
+// Every table row the arm has (table order), then, for a PSM, its contact digital input.
+std::vector<PlannedTopic> plannedTopics(const ArmSpec& arm);
 
 }  // namespace sim
 }  // namespace surgsync

@@ -161,3 +161,30 @@ def test_missing_kinematics_is_flagged_and_warned_once(tmp_path, caplog):
     assert status[(0, "PSM2")] == status[(2, "PSM2")] == "no_kinematics" and status[(1, "PSM2")] == "visible"
     warnings = [r for r in caplog.records if "had no local_measured_cp kinematics" in r.getMessage()]
     assert len(warnings) == 1 and "2 tip projections" in warnings[0].getMessage()
+
+
+def test_defaults_multiply_the_heatmap_with_the_rectified_grey_image(tmp_path):
+    # the defaults: yaw-link point (for the dVRK tools, the reported pose's origin) on rectified images
+    clip = factory.make_clip(tmp_path, frames=2)
+    config = tmp_path / "c.yaml"
+    config.write_text(yaml.safe_dump({"rectify": {"target_size": [80, 60]}, "reproject": {"sigma_px": [6, 6]}}))
+    assert pipeline.main([str(clip), "--stages", "reproject", "--config", str(config), "--quiet",
+                          "--workers", "1"]) == 0
+    for index in range(2):
+        folder = clip / "preprocess/reproject/left/PSM1"
+        heatmap = cv2.imread(str(folder / f"heatmap/{index}.png"), cv2.IMREAD_GRAYSCALE).astype(np.float32) / 255
+        grey = cv2.cvtColor(cv2.imread(str(clip / f"preprocess/rectify/left/{index}.png")), cv2.COLOR_BGR2GRAY)
+        attention = cv2.imread(str(folder / f"attention/{index}.png"), cv2.IMREAD_GRAYSCALE)
+        assert attention.shape == grey.shape == (60, 80)
+        assert np.abs(attention.astype(int) - attention_image(heatmap, grey).astype(int)).max() <= 1
+        assert attention.max() > 50  # the textured scene shows through
+
+
+def test_unknown_tool_type_and_point_are_config_errors(tmp_path, capsys):
+    clip = factory.make_clip(tmp_path, frames=1)
+    assert run_reproject(tmp_path, clip, tool_types={"PSM1": "NO_SUCH_TOOL"}) == 1
+    assert "unknown tool type 'NO_SUCH_TOOL'" in capsys.readouterr().err
+    assert run_reproject(tmp_path, clip, point="jaw") == 1
+    assert "reproject.point must be yaw_link or tip" in capsys.readouterr().err
+    assert run_reproject(tmp_path, clip, image_space="warped") == 1
+    assert "reproject.image_space must be one of raw, rectified, resized" in capsys.readouterr().err

@@ -1,20 +1,20 @@
-"""The annotation window: frames, transport bar, timelines, label/metadata panel, shortcuts."""
+"""The annotation window: frames, transport bar, timelines, label/metadata panel, shortcuts.
+
+The window holds the actions (each shortcut of shortcuts.py names one of its methods) and the
+state they act on; its widgets are in widgets.py (frame view, problem banner), panels.py (transport
+bar, side panel), timeline.py and overlays.py.
+"""
 from __future__ import annotations
 
-import html
-import pathlib
-import threading
 import time
 from typing import Callable, Dict, Optional, Tuple
 
 from PyQt5 import QtCore, QtGui, QtWidgets
 
 from surgsync.clip import schema
-from surgsync.clip.errors import ClipError
 
-from ..document import META_FIELDS, LabelError, meta_get
-from ..labels import (ARMS, CONTACT_TRACKS, GESTURE, GESTURE_TRACKS, META_KIND, PHASE, PHASE_TRACK, STEP,
-                      STEP_TRACK, Track, file_of_track)
+from ..document import LabelError, meta_get
+from ..labels import ARMS, GESTURE_TRACKS, META_KIND, PHASE_TRACK, STEP_TRACK, Track, file_of_track
 from ..playback import SPEEDS, Playback, frame_period_ns
 from ..prefetch import FrameDecoder, FramePrefetcher, SeriesLoader
 from ..settings import AnnotateSettings
@@ -22,7 +22,10 @@ from ..shortcuts import SHORTCUTS
 from ..store import AnnotationStore
 from ..vocabulary import VocabularyError, load_vocabulary
 from .overlays import HelpOverlay, LabelPicker
+from .panels import LabelPanel, TransportBar
+from .saving import BackgroundSaver
 from .timeline import TimelineWidget
+from .widgets import FrameView, ProblemBanner
 
 JUMP_FRAMES = 10
 PAGE_FRAMES = 100
@@ -30,78 +33,10 @@ STATUS_TIMEOUT_MS = 8000
 JAW_REFRESH_MS = 400
 
 
-class FrameView(QtWidgets.QWidget):
-    """Paints the decoded RGB frame scaled to fit, aspect kept; a note while a frame decodes."""
-
-    def __init__(self, parent=None):
-        super().__init__(parent)
-        self._array = None
-        self._image: Optional[QtGui.QImage] = None
-        self.note = ""
-        self.setSizePolicy(QtWidgets.QSizePolicy.Expanding, QtWidgets.QSizePolicy.Expanding)
-        self.setMinimumSize(320, 180)
-
-    def set_frame(self, rgb) -> None:
-        self._array = rgb   # QImage borrows the buffer: keep the array alive with it
-        height, width = rgb.shape[:2]
-        self._image = QtGui.QImage(rgb.data, width, height, 3 * width, QtGui.QImage.Format_RGB888)
-        self.note = ""
-        self.update()
-
-    def set_note(self, note: str) -> None:
-        self.note = note
-        self.update()
-
-    def paintEvent(self, event) -> None:
-        painter = QtGui.QPainter(self)
-        painter.fillRect(self.rect(), QtGui.QColor("#202020"))
-        if self._image is not None:
-            scaled = QtCore.QSize(self._image.width(), self._image.height())
-            scaled.scale(self.size(), QtCore.Qt.KeepAspectRatio)
-            target = QtCore.QRect(QtCore.QPoint(0, 0), scaled)
-            target.moveCenter(self.rect().center())
-            painter.setRenderHint(QtGui.QPainter.SmoothPixmapTransform)
-            painter.drawImage(target, self._image)
-        if self.note:
-            painter.setPen(QtGui.QColor("#ffd060"))
-            painter.drawText(self.rect().adjusted(8, 8, -8, -8), QtCore.Qt.AlignTop | QtCore.Qt.AlignLeft, self.note)
-        painter.end()
-
-
-class ProblemBanner(QtWidgets.QFrame):
-    """What could not be read, each with a button that starts those labels empty."""
-
-    def __init__(self, store: AnnotationStore, on_start_empty: Callable[[str], None], parent=None):
-        super().__init__(parent)
-        self.setStyleSheet("ProblemBanner { background: #fff1d6; border: 1px solid #d09030; }")
-        layout = QtWidgets.QVBoxLayout(self)
-        layout.setContentsMargins(8, 4, 8, 4)
-        self.buttons: Dict[str, QtWidgets.QPushButton] = {}
-        self.labels: Dict[str, QtWidgets.QLabel] = {}
-        for problem in store.problems:
-            row = QtWidgets.QHBoxLayout()
-            label = QtWidgets.QLabel(f"{problem} — shown read-only; these files will not be written.")
-            label.setWordWrap(True)
-            button = QtWidgets.QPushButton(f"Start {problem.folder} labels empty")
-            button.setFocusPolicy(QtCore.Qt.NoFocus)
-            button.clicked.connect(lambda _=False, kind=problem.kind: on_start_empty(kind))
-            row.addWidget(label, 1)
-            row.addWidget(button)
-            layout.addLayout(row)
-            self.buttons[problem.kind] = button
-            self.labels[problem.kind] = label
-        self.setVisible(bool(store.problems))
-
-    def mark_started_empty(self, kind: str, text: str) -> None:
-        self.buttons[kind].hide()
-        self.labels[kind].setText(text)
-
-
 class AnnotationWindow(QtWidgets.QMainWindow):
     """One clip open for annotation; every frequent action has a shortcut (see shortcuts.py)."""
 
     frameDecoded = QtCore.pyqtSignal(int)
-    saveFinished = QtCore.pyqtSignal(object, str)   # the SavePlan, and an error message ("" when written)
 
     def __init__(self, store: AnnotationStore, settings: AnnotateSettings, parent=None):
         super().__init__(parent)
@@ -117,11 +52,10 @@ class AnnotationWindow(QtWidgets.QMainWindow):
         self.prefetcher: Optional[FramePrefetcher] = None
         self.series = SeriesLoader(clip, schema.CONTACT_ARMS, self.document.frame_count)
         self._pending_track: Optional[Track] = None
-        self._save_thread: Optional[threading.Thread] = None
+        self.saver = BackgroundSaver(store, self._show_status, self._refresh_title, STATUS_TIMEOUT_MS, self)
         self._build_widgets()
         self._bind_shortcuts()
         self.frameDecoded.connect(self._on_frame_decoded)
-        self.saveFinished.connect(self._on_save_finished)
         self.document.subscribe(self._on_document_changed)
         self._restart_prefetch()
         self.play_timer = QtCore.QTimer(self)
@@ -136,7 +70,7 @@ class AnnotationWindow(QtWidgets.QMainWindow):
         self.jaw_timer.timeout.connect(self._on_jaw_progress)
         self.jaw_timer.start(JAW_REFRESH_MS)
         self.seek(0)
-        self._refresh_meta_widgets()
+        self.label_panel.show_meta(self.document)
         self._refresh_vocabulary_label()
         self._refresh_title()
         self.resize(1280, 860)
@@ -151,33 +85,16 @@ class AnnotationWindow(QtWidgets.QMainWindow):
         layout.addWidget(self.banner)
         layout.addWidget(self.frame_view, 1)
 
-        transport = QtWidgets.QHBoxLayout()
-        self.play_button = QtWidgets.QPushButton("Play")
+        self.transport = TransportBar(self.document.frame_count)
+        # The transport's widgets, by the names the actions and tests use.
+        self.play_button, self.speed_combo = self.transport.play_button, self.transport.speed_combo
+        self.frame_spin, self.scrubber = self.transport.frame_spin, self.transport.scrubber
+        self.position_label = self.transport.position_label
         self.play_button.clicked.connect(self.play_pause)
-        self.speed_combo = QtWidgets.QComboBox()
-        for speed in SPEEDS:
-            self.speed_combo.addItem(f"{speed:g}x", speed)
-        self.speed_combo.setCurrentIndex(SPEEDS.index(1.0))
         self.speed_combo.activated.connect(lambda i: self._set_speed(SPEEDS[i]))
-        self.frame_spin = QtWidgets.QSpinBox()
-        self.frame_spin.setRange(0, self.document.frame_count - 1)
-        self.frame_spin.setKeyboardTracking(False)
         self.frame_spin.editingFinished.connect(self._on_frame_entered)
-        self.scrubber = QtWidgets.QSlider(QtCore.Qt.Horizontal)
-        self.scrubber.setRange(0, self.document.frame_count - 1)
         self.scrubber.valueChanged.connect(self._on_scrub)
-        self.position_label = QtWidgets.QLabel()
-        self.position_label.setMinimumWidth(260)
-        for widget in (self.play_button, self.speed_combo, self.frame_spin):
-            widget.setFocusPolicy(QtCore.Qt.ClickFocus)
-        self.scrubber.setFocusPolicy(QtCore.Qt.NoFocus)
-        transport.addWidget(self.play_button)
-        transport.addWidget(self.speed_combo)
-        transport.addWidget(QtWidgets.QLabel("frame"))
-        transport.addWidget(self.frame_spin)
-        transport.addWidget(self.scrubber, 1)
-        transport.addWidget(self.position_label)
-        layout.addLayout(transport)
+        layout.addWidget(self.transport)
 
         self.timeline = TimelineWidget(self.document, self.series.series)
         self.timeline.frameRequested.connect(self.seek)
@@ -195,46 +112,12 @@ class AnnotationWindow(QtWidgets.QMainWindow):
         self.help = HelpOverlay(self.centralWidget())
 
     def _build_side_panel(self) -> None:
-        panel = QtWidgets.QWidget()
-        column = QtWidgets.QVBoxLayout(panel)
-        self.cursor_info = QtWidgets.QLabel()
-        self.cursor_info.setTextFormat(QtCore.Qt.RichText)
-        self.cursor_info.setWordWrap(True)
-        self.cursor_info.setAlignment(QtCore.Qt.AlignTop)
-        column.addWidget(self.cursor_info, 1)
-        meta_box = QtWidgets.QGroupBox("meta_data.json")
-        form = QtWidgets.QFormLayout(meta_box)
-        self.meta_widgets: Dict[str, QtWidgets.QWidget] = {}
-        for field, allowed in META_FIELDS.items():
-            if allowed is None:
-                widget = QtWidgets.QLineEdit()
-                widget.editingFinished.connect(lambda f=field, w=widget: self._on_meta_edited(f, w.text()))
-            else:
-                widget = QtWidgets.QComboBox()
-                widget.addItem("(none)", None)
-                for value in allowed:
-                    widget.addItem(value, value)
-                widget.activated.connect(lambda i, f=field, w=widget: self._on_meta_edited(f, w.itemData(i)))
-            widget.setFocusPolicy(QtCore.Qt.ClickFocus)
-            self.meta_widgets[field] = widget
-            form.addRow(field.replace("operator_", "").replace("_", " "), widget)
-        self.ranges_label = QtWidgets.QLabel()
-        self.ranges_label.setWordWrap(True)
-        form.addRow("failure / recovery", self.ranges_label)
-        column.addWidget(meta_box)
-        vocabulary_row = QtWidgets.QHBoxLayout()
-        self.vocabulary_label = QtWidgets.QLabel()
-        self.vocabulary_label.setWordWrap(True)
-        choose = QtWidgets.QPushButton("Vocabulary...")
-        choose.setFocusPolicy(QtCore.Qt.NoFocus)
-        choose.clicked.connect(self._choose_vocabulary)
-        vocabulary_row.addWidget(self.vocabulary_label, 1)
-        vocabulary_row.addWidget(choose)
-        column.addLayout(vocabulary_row)
-        column.addWidget(QtWidgets.QLabel("F1: keyboard shortcuts"))
+        self.label_panel = LabelPanel(self._on_meta_edited, self._choose_vocabulary)
+        self.cursor_info, self.meta_widgets = self.label_panel.cursor_info, self.label_panel.meta_widgets
+        self.ranges_label, self.vocabulary_label = self.label_panel.ranges_label, self.label_panel.vocabulary_label
         dock = QtWidgets.QDockWidget("labels at the cursor", self)
         dock.setFeatures(QtWidgets.QDockWidget.NoDockWidgetFeatures)
-        dock.setWidget(panel)
+        dock.setWidget(self.label_panel)
         dock.setMinimumWidth(300)
         dock.setMaximumWidth(380)
         self.addDockWidget(QtCore.Qt.RightDockWidgetArea, dock)
@@ -268,10 +151,7 @@ class AnnotationWindow(QtWidgets.QMainWindow):
         frame = self.playback.seek(frame)
         self.prefetcher.set_cursor(frame, 1)
         self._show_frame(frame)
-        for widget, value in ((self.scrubber, frame), (self.frame_spin, frame)):
-            widget.blockSignals(True)
-            widget.setValue(value)
-            widget.blockSignals(False)
+        self.transport.show_frame(frame)
         self.timeline.set_cursor(frame)
         self._refresh_selection()
         self._refresh_cursor_info()
@@ -471,13 +351,10 @@ class AnnotationWindow(QtWidgets.QMainWindow):
 
     # --- meta data -------------------------------------------------------------------------------
     def _on_meta_edited(self, field: str, value) -> None:
-        if value != self._meta_value(field):
+        if value != meta_get(self.document.meta, field):
             self._edit(lambda: self.document.set_meta(field, value))
-        self._refresh_meta_widgets()
+        self.label_panel.show_meta(self.document)
         self._return_focus()
-
-    def _meta_value(self, field: str):
-        return meta_get(self.document.meta, field)
 
     def add_failure(self) -> None:
         self._edit(lambda: self.document.add_meta_range("failure", *self.span()))
@@ -491,25 +368,6 @@ class AnnotationWindow(QtWidgets.QMainWindow):
     def remove_recovery(self) -> None:
         self._edit(lambda: self.document.remove_meta_range("recovery", self.cursor))
 
-    def _refresh_meta_widgets(self) -> None:
-        editable = self.document.is_editable(META_KIND)
-        for field, widget in self.meta_widgets.items():
-            value = self._meta_value(field)
-            widget.blockSignals(True)
-            if isinstance(widget, QtWidgets.QLineEdit):
-                widget.setText("" if value is None else str(value))
-            else:
-                index = widget.findData(value)
-                if index < 0:   # a value outside the vocabulary (read-only meta data): show it as is
-                    widget.addItem(str(value), value)
-                    index = widget.count() - 1
-                widget.setCurrentIndex(index)
-            widget.setEnabled(editable)
-            widget.blockSignals(False)
-        parts = [f"{key} {start}..{end}" for key in ("failure", "recovery")
-                 for start, end in self.document.meta.get(key) or []]
-        self.ranges_label.setText(", ".join(parts) if parts else "none (F / R mark the selection)")
-
     # --- undo, save ------------------------------------------------------------------------------
     def undo(self) -> None:
         text = self.document.undo()
@@ -519,71 +377,30 @@ class AnnotationWindow(QtWidgets.QMainWindow):
         text = self.document.redo()
         self.statusBar().showMessage(f"redone: {text}" if text else "nothing to redo", STATUS_TIMEOUT_MS)
 
+    def _show_status(self, text: str, timeout_ms: int = 0) -> None:
+        self.statusBar().showMessage(text, timeout_ms)
+
     def save(self) -> None:
         """Write the changed labels in a background thread (the window stays usable meanwhile)."""
-        if self._save_thread is not None:
-            self.statusBar().showMessage("a save is still running", STATUS_TIMEOUT_MS)
-            return
-        try:
-            plan = self.store.prepare_save()
-        except ClipError as err:
-            self.statusBar().showMessage(f"cannot save: {err}")
-            return
-        if plan.empty:
-            self.statusBar().showMessage("nothing to save", STATUS_TIMEOUT_MS)
-            return
-        self.statusBar().showMessage(f"saving {sum(plan.written.values())} files...")
-        self._save_thread = threading.Thread(target=self._write_plan, args=(plan,), name="annotate-save")
-        self._save_thread.start()
-
-    def _write_plan(self, plan) -> None:
-        try:
-            plan.write()
-        except (OSError, ClipError, ValueError) as err:
-            self.saveFinished.emit(plan, str(err))
-            return
-        self.saveFinished.emit(plan, "")
-
-    def _on_save_finished(self, plan, error: str) -> None:
-        self._save_thread.join()
-        self._save_thread = None
-        if error:
-            self.statusBar().showMessage(f"saving failed: {error}")
-            return
-        self.store.commit(plan)
-        summary = ", ".join(f"{kind} {count}" for kind, count in plan.written.items())
-        self.statusBar().showMessage(f"saved ({summary} files)", STATUS_TIMEOUT_MS)
-        self._refresh_title()
+        self.saver.save()
 
     def wait_for_save(self, timeout_s: float = 30.0) -> bool:
         """Process events until a running save has finished (closing, tests)."""
-        deadline_s = time.monotonic() + timeout_s
-        while self._save_thread is not None and time.monotonic() < deadline_s:
-            QtWidgets.QApplication.processEvents(QtCore.QEventLoop.AllEvents, 50)
-        return self._save_thread is None
+        return self.saver.wait(timeout_s)
 
     def save_now(self) -> bool:
         """Save in this thread and wait for it (closing the window)."""
-        if not self.wait_for_save():
-            return False
-        try:
-            self.store.save()
-        except (OSError, ClipError, ValueError) as err:
-            self.statusBar().showMessage(f"saving failed: {err}")
-            return False
-        self._refresh_title()
-        return True
+        return self.saver.save_now()
 
     def autosave(self) -> None:
-        if self._save_thread is None and self.store.has_unsaved_changes:
-            self.save()
+        self.saver.autosave()
 
     def start_empty(self, kind: str) -> None:
         self.store.start_empty(kind)
         self.banner.mark_started_empty(kind, f"{kind}: the labels that could not be read start empty; the "
                                               "unreadable files are kept in annotation/unreadable/ at the next save.")
         self.timeline.update()
-        self._refresh_meta_widgets()
+        self.label_panel.show_meta(self.document)
         self._refresh_cursor_info()
         self._refresh_title()
 
@@ -608,8 +425,7 @@ class AnnotationWindow(QtWidgets.QMainWindow):
         return True
 
     def _refresh_vocabulary_label(self) -> None:
-        self.vocabulary_label.setText(f"vocabulary: {pathlib.Path(self.document.vocabulary.source).name}")
-        self.vocabulary_label.setToolTip(self.document.vocabulary.source)
+        self.label_panel.show_vocabulary(self.document.vocabulary.source)
 
     # --- view ------------------------------------------------------------------------------------
     def toggle_views(self) -> None:
@@ -636,7 +452,7 @@ class AnnotationWindow(QtWidgets.QMainWindow):
 
     def _on_document_changed(self, changed) -> None:
         if META_KIND in changed:
-            self._refresh_meta_widgets()
+            self.label_panel.show_meta(self.document)
         self._refresh_cursor_info()
         self._refresh_title()
 
@@ -654,31 +470,11 @@ class AnnotationWindow(QtWidgets.QMainWindow):
         self.setWindowTitle(f"surgsync annotate — {self.store.clip.path}{unsaved}")
 
     def _refresh_cursor_info(self) -> None:
-        frame, doc, vocabulary = self.cursor, self.document, self.document.vocabulary
-        phase = doc.value(PHASE_TRACK, frame)
-
-        def line(name: str, value, text: str) -> str:
-            shown = "—" if value is None else html.escape(str(value))
-            meaning = f"<br><span style='color:#555'>{html.escape(text)}</span>" if text else ""
-            return f"<p style='margin:0 0 4px 0'><b>{html.escape(name)}</b>&nbsp; {shown}{meaning}</p>"
-
-        rows = [line(f"contact {t.arm}", doc.value(t, frame), "") for t in CONTACT_TRACKS]
-        task = vocabulary.task_of_phase(phase)
-        rows.append(line("phase", phase, (vocabulary.describe(PHASE, phase) + (f" (task {task})" if task else ""))
-                         if phase else ""))
-        step = doc.value(STEP_TRACK, frame)
-        rows.append(line("step", step, vocabulary.describe(STEP, step, phase) if step else ""))
-        for track in GESTURE_TRACKS:
-            gesture = doc.value(track, frame)
-            rows.append(line(track.name, gesture, vocabulary.describe(GESTURE, gesture, phase) if gesture else ""))
-        for arm, series in self.series.series.items():
-            value = series[frame]
-            rows.append(line(f"jaw {arm}", f"{value:.3f} rad" if value == value else None, ""))
-        start, end = self.span()
-        selection = f"{start}..{end} ({end - start + 1} frames)" if self.mark_start is not None else "none"
-        self.cursor_info.setText("".join(rows) + f"<p><b>selection</b>&nbsp; {selection}</p>")
-        self.position_label.setText(f"{frame} / {doc.frame_count - 1}   t = {self.playback.time_s(frame):.2f} s   "
-                                    f"{self.playback.speed:g}x")
+        frame = self.cursor
+        self.label_panel.show_cursor(self.document, self.series.series, frame,
+                                     self.span() if self.mark_start is not None else None)
+        self.transport.show_position(frame, self.document.frame_count, self.playback.time_s(frame),
+                                     self.playback.speed)
 
     # --- lifecycle -------------------------------------------------------------------------------
     def resizeEvent(self, event) -> None:
@@ -688,7 +484,7 @@ class AnnotationWindow(QtWidgets.QMainWindow):
 
     def closeEvent(self, event: QtGui.QCloseEvent) -> None:
         self.play_timer.stop()
-        if (self.store.has_unsaved_changes or self._save_thread is not None) and not self.save_now():
+        if (self.store.has_unsaved_changes or self.saver.running) and not self.save_now():
             answer = QtWidgets.QMessageBox.question(
                 self, "surgsync annotate", "Saving failed (see the status bar). Quit without saving?")
             if answer != QtWidgets.QMessageBox.Yes:

@@ -3,6 +3,8 @@
 # (YAML anchors &name / *name) so that the rendered tools always match the published kinematics.
 dvrk_sim:
   seed: &seed 20240613          # trajectory seed (ground truth: surgsync.sim.trajectory.arm_state)
+  operator_profile: &operator_profile none  # how the simulated operator moves the PSMs: none (reference motion), novice, intermediate, expert (docs/skill_assessment.md)
+  operator_seed: &operator_seed 0           # draws the operator's skill within the profile's level (and tremor phases)
   arms: &arms "PSM1 PSM2 ECM"   # simulated arms, any of PSM1 PSM2 PSM3 ECM (space or comma separated)
   hand_eye_dir: &hand_eye_dir "package://surgsync/config/hand_eye"  # <PSM>-registration-open-cv.json
   rate_hz: 1000.0               # publishing rate of every arm topic (dvrk_console_json -p 0.001)
@@ -24,6 +26,8 @@ dvrk_sim:
 
 camera_sim:
   seed: *seed
+  operator_profile: *operator_profile  # tools drawn as dvrk_sim moves them
+  operator_seed: *operator_seed
   arms: *arms                   # the PSMs among them are drawn
   hand_eye_dir: *hand_eye_dir
   tissue_depth_m: *tissue_depth # the textured tissue plane drawn behind the tools

@@ -5,6 +5,8 @@
   <arg name="config" default="$(find surgsync)/config/sim.yaml" doc="parameter file"/>
   <arg name="seed" default="" doc="trajectory seed (both nodes)"/>
   <arg name="arms" default="" doc="arms, e.g. 'PSM1 PSM2 PSM3 ECM' (both nodes)"/>
+  <arg name="operator_profile" default="" doc="none, novice, intermediate or expert (both nodes)"/>
+  <arg name="operator_seed" default="" doc="the operator's skill within the profile's level (both nodes)"/>
   <arg name="rate_hz" default="" doc="arm topic rate"/>
   <arg name="cp_message_type" default="" doc="PoseStamped or TransformStamped"/>
   <arg name="stereo_rate_hz" default="" doc="endoscope frame rate"/>
@@ -36,6 +38,10 @@
   <!-- One place that maps an argument onto node parameters; empty arguments set nothing. -->
   <param if="$(eval seed != '')" name="dvrk_sim/seed" type="int" value="$(arg seed)"/>
   <param if="$(eval seed != '')" name="camera_sim/seed" type="int" value="$(arg seed)"/>
+  <param if="$(eval operator_profile != '')" name="dvrk_sim/operator_profile" type="str" value="$(arg operator_profile)"/>
+  <param if="$(eval operator_profile != '')" name="camera_sim/operator_profile" type="str" value="$(arg operator_profile)"/>
+  <param if="$(eval operator_seed != '')" name="dvrk_sim/operator_seed" type="int" value="$(arg operator_seed)"/>
+  <param if="$(eval operator_seed != '')" name="camera_sim/operator_seed" type="int" value="$(arg operator_seed)"/>
   <param if="$(eval arms != '')" name="dvrk_sim/arms" type="str" value="$(arg arms)"/>
   <param if="$(eval arms != '')" name="camera_sim/arms" type="str" value="$(arg arms)"/>
   <param if="$(eval rate_hz != '')" name="dvrk_sim/rate_hz" type="double" value="$(arg rate_hz)"/>

@@ -84,6 +84,7 @@ bool CameraSimNode::readTransport() {
 bool CameraSimNode::configure() {
   if (!readTransport()) return false;
   seed_ = static_cast<uint64_t>(readParam<int>(private_nh_, "seed", static_cast<int>(kDefaultSeed)));
+  if (!readOperatorProfile(private_nh_, "camera_sim", &operator_profile_)) return false;
   hand_eye_dir_ = resolveUrl(
       readParam<std::string>(private_nh_, "hand_eye_dir", "package://surgsync/config/hand_eye"));
   const std::optional<std::vector<Arm>> arms =
@@ -170,7 +171,8 @@ bool CameraSimNode::addStream(const std::string& stream_name, const std::string&
       for (Arm arm : drawn_arms_) {
         const cv::Matx44d left_from_base =
             loadHandEye(handEyeOpenCvPath(hand_eye_dir_, armSpec(arm).name));
-        tools.push_back({ArmTrajectory(arm, seed_), model.cameraFromLeft() * left_from_base});
+        tools.push_back(
+            {ArmTrajectory(arm, seed_, operator_profile_), model.cameraFromLeft() * left_from_base});
       }
     } catch (const CalibrationError& err) {
       ROS_FATAL("camera_sim: %s", err.what());

@@ -53,6 +53,7 @@ bool DvrkSimNode::configure() {
     return false;
   }
   seed_ = static_cast<uint64_t>(readParam<int>(private_nh_, "seed", static_cast<int>(kDefaultSeed)));
+  if (!readOperatorProfile(private_nh_, "dvrk_sim", &operator_profile_)) return false;
   const std::string cp_type = readParam<std::string>(private_nh_, "cp_message_type", "PoseStamped");
   if (cp_type != "PoseStamped" && cp_type != "TransformStamped") {
     ROS_FATAL("~cp_message_type must be PoseStamped or TransformStamped, got '%s'", cp_type.c_str());
@@ -96,7 +97,8 @@ bool DvrkSimNode::configure() {
   arms_.reserve(arm_list->size());
   for (Arm arm : *arm_list) {
     const ArmSpec& spec = armSpec(arm);
-    SimulatedArm simulated{&spec, ArmTrajectory(arm, seed_), {}, {}, {}, {}, std::nullopt, {}, 0, 0};
+    SimulatedArm simulated{
+        &spec, ArmTrajectory(arm, seed_, operator_profile_), {}, {}, {}, {}, std::nullopt, {}, 0, 0};
     const std::string frame_id = std::string(spec.name) + "_base";
     advertiseArm(simulated, &log_topics);
     simulated.joint_msg = makeJointState(jointNames(arm), frame_id);

@@ -1,6 +1,7 @@
 // Ground-truth arm motion; mirrored operation for operation by src/surgsync/sim/trajectory.py.
 #include "surgsync/sim/trajectory.h"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -103,7 +104,59 @@ uint64_t armStreamSeed(uint64_t seed, Arm arm) {
   return seed ^ ((static_cast<uint64_t>(arm) + 1) * 0x9E3779B97F4A7C15ULL);
 }
 
+// Operator profiles: the centre of each level's latent skill; a seed draws the operator's skill
+// within centre +- kSkillSpread, so that operators of one level differ (and scores can rank them).
+struct ProfileLevel {
+  const char* name;
+  double centre;
+};
+const std::array<ProfileLevel, 3> kProfileLevels{
+    {{"novice", 0.2}, {"intermediate", 0.5}, {"expert", 0.8}}};
+constexpr double kSkillSpread = 0.12;
+constexpr int64_t kPausePeriodNs = 6'000'000'000;
+constexpr int64_t kPauseRampNs = 250'000'000;  // slowing down and starting again
+constexpr int64_t kTremorCycles = 5400;  // per 600 s: 9 Hz, physiological tremor
+constexpr uint64_t kProfileSkillSalt = 0xA24BAED4963EE407ULL;
+constexpr uint64_t kProfileTremorSalt = 0x5851F42D4C957F2DULL;
+
+// floor(x + 0.5): written the same way in Python (its round() rounds half to even).
+int64_t roundHalfUp(double x) { return static_cast<int64_t>(std::floor(x + 0.5)); }
+
+int64_t inPeriod(int64_t t_ns) {
+  int64_t in_period_ns = t_ns % kTrajectoryPeriodNs;
+  if (in_period_ns < 0) in_period_ns += kTrajectoryPeriodNs;
+  return in_period_ns;
+}
+
+int64_t scaleCycles(int64_t cycles, int64_t permille) {
+  return std::max<int64_t>(1, (cycles * permille + 500) / 1000);
+}
+
 }  // namespace
+
+const char* operatorProfileNames() { return "none, novice, intermediate, expert"; }
+
+std::optional<OperatorProfile> operatorProfile(const std::string& name, uint64_t operator_seed) {
+  OperatorProfile profile;
+  profile.operator_seed = operator_seed;
+  if (name == "none") return profile;
+  for (const ProfileLevel& level : kProfileLevels) {
+    if (name != level.name) continue;
+    SplitMix64 rng(operator_seed ^ kProfileSkillSalt);
+    const double skill = level.centre + kSkillSpread * (2.0 * rng.uniform() - 1.0);
+    const double lack = 1.0 - skill;
+    profile.name = name;
+    profile.skill = skill;
+    profile.path_scale = 1.0 + 0.8 * lack;
+    profile.speed_permille = roundHalfUp(800.0 + 300.0 * skill);
+    profile.jaw_permille = roundHalfUp(1000.0 + 1000.0 * lack);
+    profile.tremor_rad = 0.0002 + 0.0015 * lack;
+    profile.pause_period_ns = kPausePeriodNs;
+    profile.pause_ns = roundHalfUp(0.6e9 + 2.4e9 * lack);  // >= 2 ramps
+    return profile;
+  }
+  return std::nullopt;
+}
 
 const std::array<ArmSpec, 4>& armSpecs() { return kArmSpecs; }
 
@@ -123,7 +176,8 @@ const std::vector<std::string>& jointNames(Arm arm) {
   return armSpec(arm).is_psm ? kPsm : kEcm;
 }
 
-ArmTrajectory::ArmTrajectory(Arm arm, uint64_t seed) : arm_(arm) {
+ArmTrajectory::ArmTrajectory(Arm arm, uint64_t seed, const OperatorProfile& profile) : arm_(arm) {
+  if (armSpec(arm).is_psm) profile_ = profile;  // the operator moves the PSMs only
   SplitMix64 rng(armStreamSeed(seed, arm));
   auto draw = [&rng](const JointRange& range, int64_t min_cycles, int64_t max_cycles) {
     JointMotion motion{range.centre, range.inertia, range.damping, {}};
@@ -144,43 +198,126 @@ ArmTrajectory::ArmTrajectory(Arm arm, uint64_t seed) : arm_(arm) {
     joints_.push_back(draw(range, spec.min_cycles, spec.max_cycles));
   }
   jaw_ = draw(kJawRange, kJawMotion.min_cycles, kJawMotion.max_cycles);
+  applyProfile(seed);
 }
 
-std::array<double, 3> ArmTrajectory::evaluate(const JointMotion& motion, int64_t t_ns) const {
-  int64_t in_period_ns = t_ns % kTrajectoryPeriodNs;
-  if (in_period_ns < 0) in_period_ns += kTrajectoryPeriodNs;
-  double value = motion.centre;
-  double velocity = 0.0;
-  double acceleration = 0.0;
-  for (const Harmonic& h : motion.harmonics) {
-    // exact phase: cycles * in_period_ns < 300 * 6e11, far inside int64
-    const int64_t phase_ns = (h.cycles_per_period * in_period_ns) % kTrajectoryPeriodNs;
-    const double theta =
-        kTwoPi * (static_cast<double>(phase_ns) / static_cast<double>(kTrajectoryPeriodNs)) +
-        h.phase_rad;
-    const double omega = kTwoPi * static_cast<double>(h.cycles_per_period) / kPeriodS;
-    const double s = std::sin(theta);
-    const double c = std::cos(theta);
-    value += h.amplitude * s;
-    velocity += h.amplitude * omega * c;
-    acceleration -= h.amplitude * omega * omega * s;
+// The profile's changes to the drawn reference motion; its own generator, so that the reference
+// draws (and so the motion without a profile) stay what they were.
+void ArmTrajectory::applyProfile(uint64_t seed) {
+  if (!profile_.active()) return;
+  SplitMix64 rng(armStreamSeed(profile_.operator_seed ^ seed, arm_) ^ kProfileTremorSalt);
+  for (size_t j = 0; j < joints_.size(); ++j) {
+    JointMotion& motion = joints_[j];
+    for (Harmonic& h : motion.harmonics) {
+      h.amplitude *= profile_.path_scale;
+      h.cycles_per_period = scaleCycles(h.cycles_per_period, profile_.speed_permille);
+    }
+    const double phase_rad = kTwoPi * rng.uniform();
+    // tremor shows at the tip through yaw, pitch and the wrist, not insertion or roll
+    if (j != 2 && j != 3) {
+      motion.tremor = {kTremorCycles + 60 * static_cast<int64_t>(j), profile_.tremor_rad, phase_rad};
+    }
   }
-  return {value, velocity, acceleration};
+  for (Harmonic& h : jaw_.harmonics) {
+    h.cycles_per_period = scaleCycles(h.cycles_per_period, profile_.jaw_permille);
+  }
+}
+
+namespace {
+// Adds one harmonic's value, first and second derivative at in_period_ns to d.
+void addHarmonic(int64_t cycles_per_period, double amplitude, double phase_rad,
+                 int64_t in_period_ns, std::array<double, 3>* d) {
+  // exact phase: cycles * in_period_ns < 6000 * 6e11, far inside int64
+  const int64_t phase_ns = (cycles_per_period * in_period_ns) % kTrajectoryPeriodNs;
+  const double theta =
+      kTwoPi * (static_cast<double>(phase_ns) / static_cast<double>(kTrajectoryPeriodNs)) +
+      phase_rad;
+  const double omega = kTwoPi * static_cast<double>(cycles_per_period) / kPeriodS;
+  const double s = std::sin(theta);
+  const double c = std::cos(theta);
+  (*d)[0] += amplitude * s;
+  (*d)[1] += amplitude * omega * c;
+  (*d)[2] -= amplitude * omega * omega * s;
+}
+}  // namespace
+
+std::array<double, 3> ArmTrajectory::evaluate(const JointMotion& motion, int64_t t_ns) const {
+  const int64_t in_period_ns = inPeriod(t_ns);
+  std::array<double, 3> d{motion.centre, 0.0, 0.0};
+  for (const Harmonic& h : motion.harmonics) {
+    addHarmonic(h.cycles_per_period, h.amplitude, h.phase_rad, in_period_ns, &d);
+  }
+  return d;
+}
+
+// Pauses: in the first pause_ns (L) of every pause period the operator's clock slows to a halt,
+// holds and starts again: rate = 1 - g, g rising (1 - cos(pi x / R)) / 2 over the ramp R, 1 while
+// holding, falling back over the last R. The clock loses the integral of g, L - R per period, in
+// closed form; warped time is rounded to whole ns, so the harmonics keep their exact int64 phases.
+ArmTrajectory::Warp ArmTrajectory::warp(int64_t t_ns) const {
+  if (profile_.pause_ns <= 0) return {t_ns, 1.0, 0.0};
+  const int64_t period = profile_.pause_period_ns;
+  int64_t n = t_ns / period;
+  int64_t r = t_ns % period;
+  if (r < 0) {
+    r += period;
+    n -= 1;
+  }
+  const int64_t ramp = kPauseRampNs;
+  const int64_t length = profile_.pause_ns;
+  const int64_t base = n * (period - (length - ramp));
+  if (r >= length) return {base + r - (length - ramp), 1.0, 0.0};
+  const double ramp_d = static_cast<double>(ramp);
+  const double k = kTwoPi * 0.5 / ramp_d;  // pi / R, per ns
+  double lost = 0.0;
+  double g = 1.0;
+  double g_dot = 0.0;
+  if (r < ramp) {
+    const double x = static_cast<double>(r);
+    const double s = std::sin(k * x);
+    lost = 0.5 * x - ramp_d / kTwoPi * s;
+    g = 0.5 - 0.5 * std::cos(k * x);
+    g_dot = k * 1e9 * 0.5 * s;
+  } else if (r < length - ramp) {
+    lost = 0.5 * ramp_d + static_cast<double>(r - ramp);
+  } else {
+    const double y = static_cast<double>(r - (length - ramp));
+    const double s = std::sin(k * y);
+    lost = 0.5 * ramp_d + static_cast<double>(length - 2 * ramp) + 0.5 * y + ramp_d / kTwoPi * s;
+    g = 0.5 + 0.5 * std::cos(k * y);
+    g_dot = -(k * 1e9 * 0.5 * s);
+  }
+  return {base + r - roundHalfUp(lost), 1.0 - g, -g_dot};
+}
+
+std::array<double, 3> ArmTrajectory::evaluateWarped(const JointMotion& motion, const Warp& w,
+                                                    int64_t t_ns) const {
+  std::array<double, 3> d = evaluate(motion, w.tau_ns);
+  if (!profile_.active()) return d;  // the reference motion, bit for bit
+  const double velocity = d[1];
+  d[2] = d[2] * w.rate * w.rate + velocity * w.rate_dot;
+  d[1] = velocity * w.rate;
+  if (motion.tremor.amplitude != 0.0) {
+    addHarmonic(motion.tremor.cycles_per_period, motion.tremor.amplitude, motion.tremor.phase_rad,
+                inPeriod(t_ns), &d);
+  }
+  return d;
 }
 
 ArmState ArmTrajectory::at(int64_t t_ns) const {
   ArmState state;
   state.joint_count = static_cast<int>(joints_.size());
   std::array<double, 3> d{};
+  const Warp w = warp(t_ns);
   for (int j = 0; j < state.joint_count; ++j) {
-    d = evaluate(joints_[j], t_ns);
+    d = evaluateWarped(joints_[j], w, t_ns);
     state.position[j] = d[0];
     state.velocity[j] = d[1];
     state.effort[j] = joints_[j].inertia * d[2] + joints_[j].damping * d[1];
   }
   forwardKinematics(arm_, state.position, state.velocity, &state.pose, &state.twist);
   if (armSpec(arm_).is_psm) {
-    d = evaluate(jaw_, t_ns);
+    d = evaluateWarped(jaw_, w, t_ns);
     state.jaw_position_rad = d[0];
     state.jaw_velocity_radps = d[1];
     state.jaw_effort = jaw_.inertia * d[2] + jaw_.damping * d[1];

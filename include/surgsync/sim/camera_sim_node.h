@@ -102,6 +102,7 @@ class CameraSimNode {
   int replay_frames_ = 0;    // ~compressed_replay_frames; 0: encode every frame
   std::atomic<bool> running_{false};
   uint64_t seed_ = 0;
+  OperatorProfile operator_profile_;  // ~operator_profile, ~operator_seed: tools drawn as dvrk_sim moves them
   std::string hand_eye_dir_;
   std::vector<Arm> drawn_arms_;
   TissuePlane tissue_;

@@ -57,6 +57,7 @@ class DvrkSimNode {
   ros::NodeHandle private_nh_;
   double rate_hz_ = 1000.0;
   uint64_t seed_ = kDefaultSeed;
+  OperatorProfile operator_profile_;  // ~operator_profile, ~operator_seed
   bool publish_transform_ = false;
   int64_t setpoint_lead_ns_ = 0;
   bool contact_fill_stamp_ = false;

@@ -27,6 +27,9 @@ bool parseOptionalArm(const std::string& text, const std::string& param, std::op
 // "package://pkg/path", "file:///path" or a plain path -> a file path ("" when the package is
 // unknown).
 std::string resolveUrl(const std::string& url);
+// ~operator_profile and ~operator_seed (docs/skill_assessment.md); false after a FATAL line on an
+// unknown profile name.
+bool readOperatorProfile(ros::NodeHandle& private_nh, const char* node, OperatorProfile* profile);
 
 }  // namespace sim
 }  // namespace surgsync

@@ -3,11 +3,13 @@
 Every operation below happens in the same order as in the C++ file, on IEEE doubles, so that
 ``arm_state(arm, t_ns)`` equals what ``dvrk_sim`` published for the sample at ``t_ns`` exactly
 (checked by test/python/test_sim_trajectory.py against the C++ library). Change both together.
+An ``OperatorProfile`` (``operator_profile(name, operator_seed)``; docs/skill_assessment.md)
+changes how the PSMs move, as dvrk_sim's ``~operator_profile`` / ``~operator_seed`` do.
 """
 from __future__ import annotations
 
 import math
-from typing import NamedTuple, Sequence, Tuple
+from typing import NamedTuple, Optional, Sequence, Tuple
 
 TRAJECTORY_PERIOD_NS = 600_000_000_000
 DEFAULT_SEED = 20240613
@@ -28,6 +30,61 @@ _HARMONICS = 3
 
 class UnknownArmError(ValueError):
     """An arm name outside PSM1, PSM2, PSM3, ECM."""
+
+
+class UnknownProfileError(ValueError):
+    """An operator profile name outside PROFILE_NAMES."""
+
+
+PROFILE_NAMES = ("none", "novice", "intermediate", "expert")
+# latent skill at the centre of each level; a seed draws the operator's skill in centre +- spread
+PROFILE_LEVELS = {"novice": 0.2, "intermediate": 0.5, "expert": 0.8}
+SKILL_SPREAD = 0.12
+_PAUSE_PERIOD_NS = 6_000_000_000
+_PAUSE_RAMP_NS = 250_000_000  # slowing down and starting again
+_TREMOR_CYCLES = 5400  # per 600 s: 9 Hz
+_PROFILE_SKILL_SALT = 0xA24BAED4963EE407
+_PROFILE_TREMOR_SALT = 0x5851F42D4C957F2D
+
+
+class OperatorProfile(NamedTuple):
+    """How a simulated operator moves the PSMs (include/surgsync/sim/trajectory.h)."""
+    name: str = "none"
+    skill: float = -1.0            # latent skill 0 (worst) .. 1 (best); < 0: no profile
+    path_scale: float = 1.0        # PSM joint amplitudes x this (path economy)
+    speed_permille: int = 1000     # PSM harmonic frequencies x this / 1000 (speed)
+    jaw_permille: int = 1000       # jaw harmonic frequencies x this / 1000 (jaw use)
+    tremor_rad: float = 0.0        # ~9 Hz tremor amplitude on yaw, pitch and wrist joints
+    pause_period_ns: int = 0       # every period the operator slows to a halt, holds, resumes
+    pause_ns: int = 0              # length of that window, ramps included
+    operator_seed: int = 0
+
+    @property
+    def active(self) -> bool:
+        return self.skill >= 0.0
+
+
+def _round_half_up(x: float) -> int:
+    return int(math.floor(x + 0.5))
+
+
+def operator_profile(name: str = "none", operator_seed: int = 0) -> OperatorProfile:
+    """The profile of a level for an operator seed, as the C++ ``operatorProfile``."""
+    operator_seed = int(operator_seed) & _MASK64
+    if name == "none":
+        return OperatorProfile(operator_seed=operator_seed)
+    if name not in PROFILE_LEVELS:
+        raise UnknownProfileError(f"unknown operator profile {name!r}: use one of "
+                                  f"{', '.join(PROFILE_NAMES)}")
+    rng = SplitMix64(operator_seed ^ _PROFILE_SKILL_SALT)
+    skill = PROFILE_LEVELS[name] + SKILL_SPREAD * (2.0 * rng.uniform() - 1.0)
+    lack = 1.0 - skill
+    return OperatorProfile(name=name, skill=skill, path_scale=1.0 + 0.8 * lack,
+                           speed_permille=_round_half_up(800.0 + 300.0 * skill),
+                           jaw_permille=_round_half_up(1000.0 + 1000.0 * lack),
+                           tremor_rad=0.0002 + 0.0015 * lack, pause_period_ns=_PAUSE_PERIOD_NS,
+                           pause_ns=_round_half_up(0.6e9 + 2.4e9 * lack),
+                           operator_seed=operator_seed)
 
 
 class SplitMix64:
@@ -110,6 +167,7 @@ class _Motion(NamedTuple):
     inertia: float
     damping: float
     harmonics: Tuple[Tuple[int, float, float], ...]  # (cycles per period, amplitude, phase)
+    tremor: Tuple[int, float, float] = (0, 0.0, 0.0)  # evaluated at real (unwarped) time
 
 
 def _draw(rng: SplitMix64, rng_range: _JointRange, cycles: Tuple[int, int]) -> _Motion:
@@ -125,21 +183,88 @@ def _draw(rng: SplitMix64, rng_range: _JointRange, cycles: Tuple[int, int]) -> _
     return _Motion(rng_range.centre, rng_range.inertia, rng_range.damping, harmonics)
 
 
+def _add_harmonic(d, cycles: int, amplitude: float, phase_rad: float, in_period_ns: int):
+    phase_ns = (cycles * in_period_ns) % TRAJECTORY_PERIOD_NS
+    theta = _TWO_PI * (float(phase_ns) / float(TRAJECTORY_PERIOD_NS)) + phase_rad
+    omega = _TWO_PI * float(cycles) / _PERIOD_S
+    s = math.sin(theta)
+    c = math.cos(theta)
+    d[0] += amplitude * s
+    d[1] += amplitude * omega * c
+    d[2] -= amplitude * omega * omega * s
+
+
 def _evaluate(motion: _Motion, t_ns: int) -> Tuple[float, float, float]:
     in_period_ns = t_ns % TRAJECTORY_PERIOD_NS  # Python's % is already non-negative
-    value = motion.centre
-    velocity = 0.0
-    acceleration = 0.0
+    d = [motion.centre, 0.0, 0.0]
     for cycles, amplitude, phase_rad in motion.harmonics:
-        phase_ns = (cycles * in_period_ns) % TRAJECTORY_PERIOD_NS
-        theta = _TWO_PI * (float(phase_ns) / float(TRAJECTORY_PERIOD_NS)) + phase_rad
-        omega = _TWO_PI * float(cycles) / _PERIOD_S
-        s = math.sin(theta)
-        c = math.cos(theta)
-        value += amplitude * s
-        velocity += amplitude * omega * c
-        acceleration -= amplitude * omega * omega * s
-    return value, velocity, acceleration
+        _add_harmonic(d, cycles, amplitude, phase_rad, in_period_ns)
+    return d[0], d[1], d[2]
+
+
+def _warp(profile: OperatorProfile, t_ns: int) -> Tuple[int, float, float]:
+    """Pause time warp (ArmTrajectory::warp): warped time, its rate and the rate's derivative."""
+    if profile.pause_ns <= 0:
+        return t_ns, 1.0, 0.0
+    period = profile.pause_period_ns
+    n, r = divmod(t_ns, period)  # floor division, r >= 0: as the C++ after its correction
+    ramp = _PAUSE_RAMP_NS
+    length = profile.pause_ns
+    base = n * (period - (length - ramp))
+    if r >= length:
+        return base + r - (length - ramp), 1.0, 0.0
+    ramp_d = float(ramp)
+    k = _TWO_PI * 0.5 / ramp_d
+    g, g_dot = 1.0, 0.0
+    if r < ramp:
+        x = float(r)
+        s = math.sin(k * x)
+        lost = 0.5 * x - ramp_d / _TWO_PI * s
+        g = 0.5 - 0.5 * math.cos(k * x)
+        g_dot = k * 1e9 * 0.5 * s
+    elif r < length - ramp:
+        lost = 0.5 * ramp_d + float(r - ramp)
+    else:
+        y = float(r - (length - ramp))
+        s = math.sin(k * y)
+        lost = 0.5 * ramp_d + float(length - 2 * ramp) + 0.5 * y + ramp_d / _TWO_PI * s
+        g = 0.5 + 0.5 * math.cos(k * y)
+        g_dot = -(k * 1e9 * 0.5 * s)
+    return base + r - _round_half_up(lost), 1.0 - g, -g_dot
+
+
+def _evaluate_warped(profile: OperatorProfile, motion: _Motion, warp, t_ns: int):
+    d = _evaluate(motion, warp[0])
+    if not profile.active:
+        return d
+    velocity = d[1]
+    d = [d[0], velocity * warp[1], d[2] * warp[1] * warp[1] + velocity * warp[2]]
+    if motion.tremor[1] != 0.0:
+        _add_harmonic(d, motion.tremor[0], motion.tremor[1], motion.tremor[2],
+                      t_ns % TRAJECTORY_PERIOD_NS)
+    return d[0], d[1], d[2]
+
+
+def _scale_cycles(cycles: int, permille: int) -> int:
+    return max(1, (cycles * permille + 500) // 1000)
+
+
+def _apply_profile(arm_index: int, seed: int, profile: OperatorProfile, joints, jaw):
+    """ArmTrajectory::applyProfile: the profile's changes to the drawn reference motion."""
+    rng = SplitMix64(((profile.operator_seed ^ seed) & _MASK64)
+                     ^ (((arm_index + 1) * 0x9E3779B97F4A7C15) & _MASK64) ^ _PROFILE_TREMOR_SALT)
+    changed = []
+    for j, motion in enumerate(joints):
+        harmonics = tuple((_scale_cycles(k, profile.speed_permille), a * profile.path_scale, p)
+                          for k, a, p in motion.harmonics)
+        phase_rad = _TWO_PI * rng.uniform()
+        tremor = motion.tremor
+        if j not in (2, 3):
+            tremor = (_TREMOR_CYCLES + 60 * j, profile.tremor_rad, phase_rad)
+        changed.append(motion._replace(harmonics=harmonics, tremor=tremor))
+    jaw = jaw._replace(harmonics=tuple((_scale_cycles(k, profile.jaw_permille), a, p)
+                                       for k, a, p in jaw.harmonics))
+    return tuple(changed), jaw
 
 
 def _multiply(a: Quat, b: Quat) -> Quat:
@@ -209,17 +334,25 @@ def forward_kinematics(arm: str, q: Sequence[float], dq: Sequence[float]):
 class ArmTrajectory:
     """The seeded motion of one arm; ``at(t_ns)`` is a pure function of absolute time."""
 
-    def __init__(self, arm: str, seed: int = DEFAULT_SEED):
+    def __init__(self, arm: str, seed: int = DEFAULT_SEED,
+                 profile: Optional[OperatorProfile] = None):
         index = _check_arm(arm)
         self.arm = arm
+        seed = int(seed) & _MASK64
         rng = SplitMix64(seed ^ (((index + 1) * 0x9E3779B97F4A7C15) & _MASK64))
         joints, cycles = (_PSM_JOINTS, _PSM_CYCLES) if index < 3 else (_ECM_JOINTS, _ECM_CYCLES)
         self._joints = tuple(_draw(rng, joint, cycles) for joint in joints)
         self._jaw = _draw(rng, _JAW, _JAW_CYCLES)
+        # the operator moves the PSMs only
+        self.profile = profile if profile is not None and index < 3 else OperatorProfile()
+        if self.profile.active:
+            self._joints, self._jaw = _apply_profile(index, seed, self.profile, self._joints,
+                                                     self._jaw)
 
     def at(self, t_ns: int) -> ArmState:
         t_ns = int(t_ns)
-        values = [_evaluate(motion, t_ns) for motion in self._joints]
+        warp = _warp(self.profile, t_ns)
+        values = [_evaluate_warped(self.profile, motion, warp, t_ns) for motion in self._joints]
         position = tuple(v[0] for v in values)
         velocity = tuple(v[1] for v in values)
         effort = tuple(m.inertia * v[2] + m.damping * v[1] for m, v in zip(self._joints, values))
@@ -228,7 +361,7 @@ class ArmTrajectory:
         jaw = (0.0, 0.0, 0.0)
         jaw_effort = 0.0
         if is_psm(self.arm):
-            jaw = _evaluate(self._jaw, t_ns)
+            jaw = _evaluate_warped(self.profile, self._jaw, warp, t_ns)
             jaw_effort = self._jaw.inertia * jaw[2] + self._jaw.damping * jaw[1]
         return ArmState(position, velocity, effort, pose_position, orientation, linear, angular,
                         jaw[0], jaw[1], jaw_effort)
@@ -237,9 +370,11 @@ class ArmTrajectory:
 _TRAJECTORIES = {}
 
 
-def arm_state(arm: str, t_ns: int, seed: int = DEFAULT_SEED) -> ArmState:
-    """The true state of ``arm`` at ``t_ns`` (int nanoseconds) for the simulator's ``seed``."""
-    key = (arm, seed)
+def arm_state(arm: str, t_ns: int, seed: int = DEFAULT_SEED,
+              profile: Optional[OperatorProfile] = None) -> ArmState:
+    """The true state of ``arm`` at ``t_ns`` (int nanoseconds) for the simulator's ``seed`` (and
+    operator ``profile``; None: none)."""
+    key = (arm, seed, profile)
     if key not in _TRAJECTORIES:
-        _TRAJECTORIES[key] = ArmTrajectory(arm, seed)
+        _TRAJECTORIES[key] = ArmTrajectory(arm, seed, profile)
     return _TRAJECTORIES[key].at(t_ns)

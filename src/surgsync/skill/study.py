@@ -13,6 +13,7 @@ from __future__ import annotations
 import dataclasses
 import os
 import pathlib
+import signal
 import socket
 import subprocess
 import time
@@ -88,6 +89,21 @@ def _clips_in(root: pathlib.Path) -> set:
     return {p for p in folder.iterdir() if p.is_dir()} if folder.is_dir() else set()
 
 
+def _stop_session(launch: subprocess.Popen) -> None:
+    """Ctrl-C to roslaunch's session (it stops its nodes), then SIGKILL what is left."""
+    for sig, wait_s in ((signal.SIGINT, 20.0), (signal.SIGKILL, 5.0)):
+        try:
+            os.killpg(launch.pid, sig)
+        except ProcessLookupError:
+            return
+        try:
+            launch.wait(timeout=wait_s)
+            if sig == signal.SIGKILL:
+                return
+        except subprocess.TimeoutExpired:
+            continue
+
+
 def record_clip(clip: StudyClip, root: pathlib.Path, config_path: pathlib.Path, duration_s: float,
                 log_path: pathlib.Path, timeout_s: float) -> pathlib.Path:
     """One recording on a fresh master; the new clip folder."""
@@ -95,19 +111,22 @@ def record_clip(clip: StudyClip, root: pathlib.Path, config_path: pathlib.Path, 
     port = _free_port()
     env = dict(os.environ, ROS_MASTER_URI=f"http://127.0.0.1:{port}", ROS_IP="127.0.0.1")
     command = ["roslaunch", "-p", str(port), "surgsync", "record_online.launch", "sim:=true",
-               "mono:=true", f"duration:={duration_s:g}", f"data_root:={root}",
+               "mono:=true", f"duration_s:={duration_s:g}", f"data_root:={root}",
                f"sim_config:={config_path}", f"user_id:={clip.user_id}",
                f"skill_level:={SKILL_LEVEL_NAMES[clip.profile]}", f"task:={clip.task}",
                "case_type:=Digital Simulation", "output:=log"]
     with open(log_path, "w") as log:
+        # a session of its own: on a timeout the whole launch (master, nodes) is stopped
+        launch = subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT, env=env,
+                                  start_new_session=True)
         try:
-            result = subprocess.run(command, stdout=log, stderr=subprocess.STDOUT, env=env,
-                                    timeout=timeout_s)
+            returncode = launch.wait(timeout=timeout_s)
         except subprocess.TimeoutExpired:
+            _stop_session(launch)
             raise StudyError(f"recording {clip} ran past {timeout_s:g} s (log: {log_path})") from None
     new = sorted(_clips_in(root) - before, key=lambda p: int(p.name) if p.name.isdigit() else -1)
-    if result.returncode != 0 or len(new) != 1:
-        raise StudyError(f"recording {clip} failed (exit {result.returncode}, {len(new)} new "
+    if returncode != 0 or len(new) != 1:
+        raise StudyError(f"recording {clip} failed (exit {returncode}, {len(new)} new "
                          f"clip(s); log: {log_path})")
     frames = sum(1 for _ in (new[0] / "time_syn").glob("*.json"))
     if frames < 2:

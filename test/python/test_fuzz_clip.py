@@ -13,7 +13,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 import clip_factory
-from surgsync.clip import ClipError, RawClip, errors, schema, validate_clip
+from surgsync.clip import ClipError, ClipFormatError, RawClip, annotations, errors, schema, validate_clip
 from test_fuzz_rawlog import WORK, fuzz
 
 CLIP = clip_factory.make_clip(WORK / "clips", frames=2)
@@ -27,7 +27,7 @@ json_values = st.recursive(
     st.none() | st.booleans() | st.integers(-2**64, 2**64) | st.floats(allow_nan=False) | st.text(max_size=6),
     lambda children: st.lists(children, max_size=3) | st.dictionaries(
         st.sampled_from(("sec", "nsec", "arm", "image_left_stamp", "Kinematics_set_1", "measured_data", "PSM1",
-                         "phase", "tool", "failure", "image_width", "data", "rows", "cols")) | st.text(max_size=6),
+                         "phase", "step", "gesture", "PSM2", "tool", "failure", "image_width", "data", "rows", "cols")) | st.text(max_size=6),
         children, max_size=4),
     max_leaves=8)
 
@@ -145,3 +145,13 @@ def test_time_syn_parser_raises_only_documented_errors(value):
 @given(damaged_content("image/left/1.png"))
 def test_validator_never_raises_on_a_damaged_png(content):
     with_damage("image/left/1.png", content, lambda: validate_clip(CLIP))
+
+
+@fuzz(200)
+@given(st.sampled_from(list(annotations.AnnotationKind)), json_values)
+def test_annotation_parser_raises_only_format_errors(kind, value):
+    # One parser for the reader, the validator and annotate: any JSON value is a value or a ClipFormatError.
+    try:
+        annotations.parse(kind, value)
+    except ClipFormatError:
+        pass

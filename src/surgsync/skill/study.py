@@ -111,7 +111,7 @@ def record_clip(clip: StudyClip, root: pathlib.Path, config_path: pathlib.Path, 
     port = _free_port()
     env = dict(os.environ, ROS_MASTER_URI=f"http://127.0.0.1:{port}", ROS_IP="127.0.0.1")
     command = ["roslaunch", "-p", str(port), "surgsync", "record_online.launch", "sim:=true",
-               "mono:=true", f"duration_s:={duration_s:g}", f"data_root:={root}",
+               "mono:=true", f"duration:={duration_s:g}", f"data_root:={root}",
                f"sim_config:={config_path}", f"user_id:={clip.user_id}",
                f"skill_level:={SKILL_LEVEL_NAMES[clip.profile]}", f"task:={clip.task}",
                "case_type:=Digital Simulation", "output:=log"]

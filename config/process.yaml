@@ -45,7 +45,8 @@ reproject:
   save_attention: true       # attention/<i>.png: heatmap times the grey image
 
 depth:
-  backend: sgbm              # sgbm (OpenCV StereoSGBM, no weights) | learned (user checkpoint)
+  backend: sgbm              # sgbm (OpenCV StereoSGBM, no weights) | foundation_stereo (the paper's model:
+                             #   the user's checkout and checkpoint, needs torch) | learned (any model, factory)
   save_visualization: true   # vis/<i>.png colour map of the depth (invalid = black)
   visualization_range_m: null  # [near, far] of the colour map; null: 2nd-98th percentile per frame
   sgbm:
@@ -57,6 +58,14 @@ depth:
     speckle_range: 2
     disp12_max_diff: 1
     mode: sgbm               # sgbm | hh | sgbm_3way
+  foundation_stereo:         # NVlabs/FoundationStereo through its own code (docs/toolbox.md, step by step)
+    checkout: null           # folder of the user's clone of github.com/NVlabs/FoundationStereo
+    checkpoint: null         # its weights, e.g. <checkout>/pretrained_models/23-51-11/model_best_bp2.pth
+                             #   (the cfg.yaml of that folder is read too)
+    device: cpu              # cpu | cuda (cuda runs mixed precision as the repository's demo)
+    valid_iters: 32          # disparity refinement iterations (the demo's --valid_iters)
+    hierarchical: false      # run_hierachical: coarse pass first, for images over about 1K (the demo's --hiera)
+    small_ratio: 0.5         # scale of the coarse pass of hierarchical inference
   learned:
     factory: null            # "module:function" building the model: function(checkpoint, device) returns
                              #   a callable (left_bgr, right_bgr) -> disparity in pixels (float array)
@@ -64,14 +73,15 @@ depth:
     device: cpu
 
 flow:
-  backend: dis               # dis (OpenCV DIS) | raft (torchvision, needs torch and a local weights file)
+  backend: dis               # dis (OpenCV DIS) | raft (torchvision RAFT, needs torch and a local weights file)
   cameras: [left]            # flow between consecutive frames of each of these cameras
   dis_preset: medium         # ultrafast | fast | medium
   min_magnitude_px: 0.5      # magnitude-aware filter: flow shorter than this is set to zero; 0 disables
   save_visualization: true   # vis/<i>.png HSV colour coding (hue = direction, value = magnitude)
   visualization_max_px: null # magnitude shown at full brightness; null: per-frame maximum
   raft:
-    weights: null            # local torchvision RAFT-large state dict (.pth)
+    model: large             # small | large: torchvision raft_small / raft_large (the weights must match)
+    weights: null            # local state dict file (.pth) of that model, e.g. torchvision's Raft_Large_Weights
     iterations: 12
     device: cpu
 

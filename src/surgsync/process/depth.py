@@ -4,9 +4,11 @@ f and b come from the rectify stage's calibration (P1[0, 0] and -P2[0, 3] / P2[0
 non-positive disparity gives NaN depth, never inf. Writes ``depth/<i>.npy`` (float32 metres, left
 rectified image) and ``vis/<i>.png``.
 
-Backends: ``sgbm`` (OpenCV StereoSGBM) and ``learned``: a user-supplied model (FoundationStereo or
-another) built by ``factory(checkpoint, device)`` from a local checkpoint; it returns a callable
-``(left_bgr, right_bgr) -> disparity (pixels)``. surgsync ships no weights.
+Backends: ``sgbm`` (OpenCV StereoSGBM), ``foundation_stereo`` (the paper's model: the adapter
+``learned.FoundationStereoBackend`` builds it from the user's checkout and checkpoint) and
+``learned``: any user-supplied model built by ``factory(checkpoint, device)`` from a local
+checkpoint; it returns a callable ``(left_bgr, right_bgr) -> disparity (pixels)``. surgsync ships no
+weights.
 """
 from __future__ import annotations
 
@@ -22,6 +24,7 @@ from ..clip import RawClip
 from . import rectify
 from .common import cached, frame_file, read_image, require_finished, to_gray, write_npy, write_png
 from .errors import BackendUnavailableError, ConfigError
+from .learned import FoundationStereoBackend
 from .stage import StagePlan
 
 NAME = "depth"
@@ -89,9 +92,11 @@ def learned_backend(params: Dict[str, Any]) -> DisparityBackend:
 def make_backend(config: Dict[str, Any]) -> DisparityBackend:
     if config["backend"] == "sgbm":
         return SgbmBackend(config["sgbm"])
+    if config["backend"] == "foundation_stereo":
+        return FoundationStereoBackend(config["foundation_stereo"])
     if config["backend"] == "learned":
         return learned_backend(config["learned"])
-    raise ConfigError(f"depth.backend must be sgbm or learned, got {config['backend']!r}")
+    raise ConfigError(f"depth.backend must be sgbm, foundation_stereo or learned, got {config['backend']!r}")
 
 
 def depth_visualization(depth_m: np.ndarray, range_m: Optional[Sequence[float]] = None) -> np.ndarray:

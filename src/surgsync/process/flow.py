@@ -3,7 +3,8 @@
 ``flow/<camera>/flow/<i>.npy`` is the (H, W, 2) float32 flow (dx, dy in pixels) from frame i to frame
 i + 1 (the last frame has none), after the magnitude-aware filter that zeroes vectors shorter than
 ``min_magnitude_px`` (sensor noise and compression flicker on a still scene); ``vis/<i>.png`` is
-its HSV colour coding. Backends: OpenCV DIS (default) and torchvision RAFT with a local weights file.
+its HSV colour coding. Backends: OpenCV DIS (default) and torchvision RAFT (small or large) with a
+local weights file (``learned.RaftBackend``).
 """
 from __future__ import annotations
 
@@ -16,7 +17,8 @@ import numpy as np
 
 from ..clip import RawClip
 from .common import has_images, cached, frame_file, read_image, to_gray, write_npy, write_png
-from .errors import BackendUnavailableError, ConfigError, StageInputError
+from .errors import ConfigError, StageInputError
+from .learned import RaftBackend
 from .stage import StagePlan
 
 NAME = "flow"
@@ -52,41 +54,6 @@ class DisBackend:
 
     def __call__(self, first_bgr: np.ndarray, second_bgr: np.ndarray) -> np.ndarray:
         return self.dis.calc(to_gray(first_bgr), to_gray(second_bgr), None)
-
-
-class RaftBackend:
-    """torchvision RAFT-large from a local state dict (nothing is downloaded)."""
-
-    def __init__(self, params: Dict[str, Any]):
-        try:
-            import torch
-            from torchvision.models.optical_flow import raft_large
-        except ImportError as err:
-            raise BackendUnavailableError("flow backend 'raft' needs torch and torchvision, which are not "
-                                          "installed; use flow.backend: dis") from err
-        weights = params["weights"]
-        if not weights or not pathlib.Path(weights).is_file():
-            raise BackendUnavailableError("flow backend 'raft' needs flow.raft.weights: a local RAFT-large "
-                                          f"state dict file (got {weights!r})")
-        self.torch = torch
-        self.device = torch.device(params["device"])
-        self.model = raft_large(weights=None, progress=False)
-        self.model.load_state_dict(torch.load(weights, map_location=self.device))
-        self.model.to(self.device).eval()
-        self.iterations = int(params["iterations"])
-
-    def _tensor(self, image_bgr: np.ndarray):
-        rgb = np.ascontiguousarray(image_bgr[..., ::-1], dtype=np.float32) / 127.5 - 1.0  # RAFT wants [-1, 1]
-        return self.torch.from_numpy(rgb).permute(2, 0, 1)[None].to(self.device)
-
-    def __call__(self, first_bgr: np.ndarray, second_bgr: np.ndarray) -> np.ndarray:
-        height, width = first_bgr.shape[:2]
-        pad_h, pad_w = (-height) % 8, (-width) % 8  # RAFT needs sizes divisible by 8
-        pad = lambda img: cv2.copyMakeBorder(img, 0, pad_h, 0, pad_w, cv2.BORDER_REPLICATE)  # noqa: E731
-        with self.torch.no_grad():
-            flows = self.model(self._tensor(pad(first_bgr)), self._tensor(pad(second_bgr)),
-                               num_flow_updates=self.iterations)
-        return flows[-1][0].permute(1, 2, 0).cpu().numpy()[:height, :width]
 
 
 def make_backend(config: Dict[str, Any]):

@@ -30,7 +30,7 @@ from typing import Any, Dict, List, NamedTuple, Optional, Sequence, Tuple
 
 import numpy as np
 
-from ..clip import RawClip, read_hand_eye
+from ..clip import RawClip, read_hand_eye, schema
 from ..clip.calibration import CameraCalibration
 from ..clip.errors import ClipError
 from . import rectify, resize
@@ -121,8 +121,8 @@ def pose_matrix(pose: Dict[str, Sequence[float]]) -> np.ndarray:
 
 def pose_from_record(record: Dict[str, Any], topic: str) -> Optional[np.ndarray]:
     """4x4 pose of ``topic`` (measured_cp, local_measured_cp, setpoint_cp) from a parsed kinematic record."""
-    block = "setpoint_data" if topic.startswith("setpoint") else "measured_data"
-    pose = record["arm"].get(block, {}).get(topic)
+    row = schema.KINEMATIC_TOPICS.get(topic)   # the topic table says where a topic sits and its kind
+    pose = row.values_in(record) if row is not None and row.kind is schema.MessageKind.POSE else None
     if not pose or len(pose.get("position", [])) != 3 or len(pose.get("orientation", [])) != 4:
         return None
     return pose_matrix(pose)

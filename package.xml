@@ -26,7 +26,6 @@
   <depend>roslib</depend>
   <depend>yaml-cpp</depend>
   <depend>topic_tools</depend>
-  <depend>hdf5</depend>
   <depend>nodelet</depend>
   <depend>pluginlib</depend>
   <!-- recorders: JSON files, PNG deflate/CRC (deps/debian-packages.txt is the install list) -->

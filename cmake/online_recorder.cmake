@@ -2,12 +2,10 @@
 # Needs recorder_common (the shared subscription/config layer).
 find_path(LIBDEFLATE_INCLUDE_DIR libdeflate.h REQUIRED)
 find_library(LIBDEFLATE_LIBRARY deflate REQUIRED)
-find_package(HDF5 REQUIRED COMPONENTS C)  # optional HDF5 copy of a clip (~hdf5)
 
 add_library(surgsync_online
   src/online/clip_frame.cpp
   src/online/clip_writer.cpp
-  src/online/hdf5_export.cpp
   src/online/latency_stats.cpp
   src/online/online_config.cpp
   src/online/online_recorder.cpp
@@ -18,10 +16,10 @@ add_library(surgsync_online
   src/online/synced_frame.cpp
   src/online/synced_publisher.cpp)
 add_dependencies(surgsync_online ${PROJECT_NAME}_generate_messages_cpp)
-target_include_directories(surgsync_online PUBLIC ${LIBDEFLATE_INCLUDE_DIR} ${HDF5_INCLUDE_DIRS})
+target_include_directories(surgsync_online PUBLIC ${LIBDEFLATE_INCLUDE_DIR})
 target_compile_definitions(surgsync_online PRIVATE SURGSYNC_VERSION="${surgsync_VERSION}")
 target_link_libraries(surgsync_online PUBLIC surgsync_recorder_common surgsync_png
-  ${LIBDEFLATE_LIBRARY} ${HDF5_C_LIBRARIES})
+  ${LIBDEFLATE_LIBRARY})
 
 add_executable(online_recorder nodes/online_recorder.cpp)
 target_link_libraries(online_recorder surgsync_online)

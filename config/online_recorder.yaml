@@ -15,7 +15,6 @@ min_png_effort: 1         # adaptive effort never goes below this: stored PNGs (
 jpeg_decode: accurate     # compressed cameras, decoded once per written frame: accurate (libjpeg defaults: the pixels cv2.imdecode gives, 6.5 ms per 1080p frame) | fast (fast integer DCT, chroma replicated: 5.3 ms, but ~15x the mean error against the camera image)
 png_compression: 1        # libdeflate / opencv only: zlib level 0 (stored) .. 9 (smallest, slowest)
 dataset: online           # clips go to <data_root>/<dataset>/<n>/; must start with "online"
-hdf5: false               # also write <clip>/clip.h5 with the same content (after the clip is finished)
 write: true               # false: match and publish on ~synced only (live use, e.g. inference): no clip is written
 publish_synced: true      # publish every admitted packet live on ~synced (surgsync/SyncedFrame; converted only while somebody subscribes)
 synced_queue_size: 4      # packets waiting for the ~synced publisher; full: the oldest is dropped (counted), matching and writing never wait

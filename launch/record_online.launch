@@ -13,7 +13,6 @@
   <arg name="writer_threads" default="" doc="PNG/JSON writer threads (default 2, one per core)"/>
   <arg name="png_compression" default="" doc="0..9 (default 1)"/>
   <arg name="data_root" default="" doc="clips go to DATA_ROOT/online/N/ (default ~/surgsync_data)"/>
-  <arg name="hdf5" default="" doc="true: also write CLIP/clip.h5 with the same content"/>
   <arg name="write" default="" doc="false: match and publish on ~synced only, no clip (live use)"/>
   <arg name="publish_synced" default="" doc="publish every packet on ~synced (default true)"/>
   <arg name="duration" default="" doc="s; stop after this long (0: until q, Ctrl-C or ~stop)"/>
@@ -64,7 +63,6 @@
     <param if="$(eval writer_threads != '')" name="writer_threads" type="int" value="$(arg writer_threads)"/>
     <param if="$(eval png_compression != '')" name="png_compression" type="int" value="$(arg png_compression)"/>
     <param if="$(eval data_root != '')" name="data_root" type="str" value="$(arg data_root)"/>
-    <param if="$(eval hdf5 != '')" name="hdf5" type="bool" value="$(arg hdf5)"/>
     <param if="$(eval write != '')" name="write" type="bool" value="$(arg write)"/>
     <param if="$(eval publish_synced != '')" name="publish_synced" type="bool" value="$(arg publish_synced)"/>
     <param if="$(eval duration != '')" name="duration" type="double" value="$(arg duration)"/>

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""rosrun surgsync detached_match.py <raw_dir> [--fps 30] [--out <data_root>] [--k 1] [--interpolate linear] [--image-tolerance-ms T] [--kinematic-max-gap-ms 50]
+"""rosrun surgsync detached_match.py <raw_dir> [--fps 30] [--out <data_root>] [--k 1] [--interpolate linear] [--image-tolerance-ms T] [--kinematic-max-gap-ms 50] [--export-kinematics csv|parquet]
 
 Matches an offline raw log (raw_logger) into a raw clip, offline variant. Logic: surgsync.detached_match.
 """
@@ -42,6 +42,9 @@ def parse_args(argv):
     parser.add_argument("--workers", type=int, default=defaults.workers, help="PNG encoder processes")
     parser.add_argument("--png-compression", type=int, default=defaults.png_compression, choices=range(10),
                         metavar="0-9", help="PNG compression level (1: fast)")
+    parser.add_argument("--export-kinematics", choices=("csv", "parquet"), default=None,
+                        help="also write every kinematic sample of the raw log, per topic, with its stamps "
+                             "and matched frame, to <clip>/kinematics_full/ (parquet needs pyarrow)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     return parser.parse_args(argv)
 
@@ -82,7 +85,8 @@ def main(argv=None) -> int:
 
     try:
         result = run_match(raw_dir, data_root, options, progress=progress,
-                           log=lambda line: print(f"detached_match: {line}", file=sys.stderr))
+                           log=lambda line: print(f"detached_match: {line}", file=sys.stderr),
+                           export_kinematics=args.export_kinematics)
     except (MatchError, RawLogError, ClipError, OSError) as err:
         print(f"detached_match: error: {err}", file=sys.stderr)
         return 2

@@ -41,6 +41,15 @@ nlohmann::json summaryJson(const Summary& s) {
           {"median", s.median}, {"p99", s.p99}, {"max", s.max}};
 }
 
+nlohmann::json latencySummaryJson(const Summary& s) {
+  if (s.count == 0) {
+    return {{"count", 0}, {"mean_ms", nullptr}, {"std_ms", nullptr}, {"median_ms", nullptr},
+            {"p99_ms", nullptr}, {"max_ms", nullptr}};
+  }
+  return {{"count", s.count}, {"mean_ms", s.mean}, {"std_ms", s.std},
+          {"median_ms", s.median}, {"p99_ms", s.p99}, {"max_ms", s.max}};
+}
+
 Summary ratePerSecond(const std::vector<int64_t>& stamps_ns) {
   if (stamps_ns.size() < 2) return Summary{};
   const int64_t first = stamps_ns.front();

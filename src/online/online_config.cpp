@@ -87,7 +87,6 @@ bool readOnlineConfig(const ros::NodeHandle& nh, OnlineRecorderConfig* config,
   nh.param<int>("min_png_effort", c.min_png_effort, c.min_png_effort);
   nh.param<std::string>("jpeg_decode", c.jpeg_decode, c.jpeg_decode);
   nh.param<std::string>("dataset", c.dataset, c.dataset);
-  nh.param<bool>("hdf5", c.hdf5, c.hdf5);
   nh.param<bool>("write", c.write, c.write);
   nh.param<bool>("publish_synced", c.publish_synced, c.publish_synced);
   nh.param<int>("synced_queue_size", c.synced_queue_size, c.synced_queue_size);

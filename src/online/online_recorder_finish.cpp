@@ -1,6 +1,5 @@
 #include "surgsync/online/online_recorder.h"
 
-#include <H5public.h>
 #include <libdeflate.h>
 
 #include <algorithm>
@@ -11,7 +10,6 @@
 #include <ros/common.h>
 
 #include "online_recorder_internal.h"
-#include "surgsync/online/hdf5_export.h"
 #include "surgsync/online/latency_stats.h"
 #include "surgsync/recorder/calibration_io.h"
 #include "surgsync/recorder/conversions.h"
@@ -96,13 +94,6 @@ bool OnlineRecorder::finish(const std::string& reason) {
     ROS_ERROR("online_recorder: %s", error.c_str());
     ok = false;
   }
-  if (ok && config_.hdf5 && !cut_short) {
-    ROS_INFO("online_recorder: writing the HDF5 copy of %zu frames", frames.size());
-    if (!exportClipToHdf5(clip_->clipDir(), streams_, &error)) {
-      ROS_ERROR("online_recorder: HDF5 copy not written: %s", error.c_str());
-      ok = false;
-    }
-  }
   const nlohmann::json report = buildReport(stop_reason, cut_short, cutoff_ns, frames);
   if (!clip_->writeJson(kReportFile, report, &error)) {
     ROS_ERROR("online_recorder: %s", error.c_str());
@@ -115,14 +106,18 @@ bool OnlineRecorder::finish(const std::string& reason) {
     ok = false;
   }
   const auto& all = report["latency_ms"]["all_topics"];
+  // A summary of no samples has null figures (latencySummaryJson): logged as nan.
+  const auto figure = [&all](const char* key) {
+    return all[key].is_number() ? all[key].get<double>() : NAN;
+  };
   ROS_INFO("online_recorder: %s: %zu frames, %.2f +- %.2f Hz, latency %.2f +- %.2f ms "
            "(median %.2f, p99 %.2f, max %.2f); report: %s/%s",
            cut_short ? "clip CUT SHORT (disk full; marked unfinished)"
                      : ok ? "clip finished" : "clip NOT finalized",
            frames.size(),
            report["rate_hz"]["mean"].get<double>(), report["rate_hz"]["std"].get<double>(),
-           all["mean"].get<double>(), all["std"].get<double>(), all["median"].get<double>(),
-           all["p99"].get<double>(), all["max"].get<double>(), clip_->clipDir().c_str(), kReportFile);
+           figure("mean_ms"), figure("std_ms"), figure("median_ms"), figure("p99_ms"), figure("max_ms"),
+           clip_->clipDir().c_str(), kReportFile);
   return ok && !cut_short;
 }
 
@@ -226,7 +221,6 @@ nlohmann::json OnlineRecorder::buildReport(const std::string& stop_reason, bool 
       {"png_effort", c.png_effort},
       {"adaptive_png_effort", c.adaptive_png_effort},
       {"png_compression", c.png_compression},
-      {"hdf5", c.hdf5},
       {"write", c.write},
       {"publish_synced", c.publish_synced},
       {"synced_queue_size", c.synced_queue_size},
@@ -245,8 +239,7 @@ nlohmann::json OnlineRecorder::buildReport(const std::string& stop_reason, bool 
                                   std::to_string(ROS_VERSION_MINOR) + "." +
                                   std::to_string(ROS_VERSION_PATCH)},
                    {"opencv", CV_VERSION},
-                   {"libdeflate", LIBDEFLATE_VERSION_STRING},
-                   {"hdf5", H5_VERS_INFO}};
+                   {"libdeflate", LIBDEFLATE_VERSION_STRING}};
   std::lock_guard<std::mutex> policy_lock(policy_mutex_);
   const SyncStats& stats = policy_->stats();
   json streams = json::array();

@@ -21,9 +21,9 @@ nlohmann::json latencyReport(const std::vector<recorder::StreamSpec>& streams,
       values_ms.push_back(recorder::nsToMs(std::llabs(stamp_ns - frame.reference_ns)));
     }
     all_ms.insert(all_ms.end(), values_ms.begin(), values_ms.end());
-    per_topic[spec.id] = summaryJson(summarize(values_ms));
+    per_topic[spec.id] = latencySummaryJson(summarize(values_ms));
   }
-  return {{"per_topic", per_topic}, {"all_topics", summaryJson(summarize(all_ms))}};
+  return {{"per_topic", per_topic}, {"all_topics", latencySummaryJson(summarize(all_ms))}};
 }
 
 }  // namespace online

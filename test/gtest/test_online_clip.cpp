@@ -2,20 +2,20 @@
 // finalization (gaps, partial frames), report statistics.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <limits>
 #include <map>
 #include <memory>
+#include <string>
+#include <vector>
 
 #include <opencv2/imgcodecs.hpp>
 
 #include "surgsync/online/clip_frame.h"
-#include <hdf5.h>
-
 #include "surgsync/online/clip_writer.h"
-#include "surgsync/online/hdf5_export.h"
 #include "surgsync/online/latency_stats.h"
 #include "surgsync/online/png_encoder.h"
 #include "surgsync/online/recording_report.h"
@@ -305,49 +305,20 @@ TEST(ReportStats, LatencyLeavesOutTheReferenceAndHeldStreams) {
   const json report = latencyReport(streams, {frame});
   EXPECT_FALSE(report["per_topic"].contains("left"));
   EXPECT_FALSE(report["per_topic"].contains("PSM1/contact"));
-  EXPECT_DOUBLE_EQ(report["per_topic"]["right"]["mean"].get<double>(), 2.0);
+  EXPECT_DOUBLE_EQ(report["per_topic"]["right"]["mean_ms"].get<double>(), 2.0);
   EXPECT_EQ(report["all_topics"]["count"], streams.size() - 2);
 }
 
-// A finished two-frame clip exported to HDF5 holds the same pixels, stamps and kinematics.
-TEST(Hdf5Export, HoldsTheSameContentAsTheClip) {
-  TempDir tmp;
-  const auto streams = buildStreams(smallSelection());
-  ClipWriter writer(streams);
-  std::string error;
-  ASSERT_TRUE(writer.open(tmp.path.string(), "online", &error)) << error;
-  ASSERT_TRUE(writer.writeJson("meta_data.json", metaDataJson(MetaData{}, "test"), &error));
-  PngEncoder encoder(PngBackend::kLibdeflate, 1);
-  for (uint64_t seq : {0, 1}) {
-    NonFiniteCounter nf;
-    uint64_t bytes = 0;
-    ASSERT_TRUE(writer.writeFrame(fullPacket(streams, seq, secToNs(10 + seq)), &encoder, &nf,
-                                  &bytes, &error));
-  }
-  ASSERT_TRUE(writer.finalize({0, 1}, &error)) << error;
-  ASSERT_TRUE(exportClipToHdf5(writer.clipDir(), streams, &error)) << error;
-  const fs::path h5 = fs::path(writer.clipDir()) / "clip.h5";
-  ASSERT_TRUE(fs::exists(h5));
-  EXPECT_FALSE(fs::exists(fs::path(writer.clipDir()) / ".clip.h5.tmp"));
-
-  const hid_t file = H5Fopen(h5.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-  ASSERT_GE(file, 0);
-  const hid_t images = H5Dopen2(file, "/image/left", H5P_DEFAULT);
-  ASSERT_GE(images, 0);
-  std::vector<uint8_t> pixels(2 * 48 * 64 * 3);
-  ASSERT_GE(H5Dread(images, H5T_NATIVE_UINT8, H5S_ALL, H5S_ALL, H5P_DEFAULT, pixels.data()), 0);
-  const cv::Mat second(48, 64, CV_8UC3, pixels.data() + 48 * 64 * 3);
-  EXPECT_EQ(cv::norm(second, testImage(1 * 10 + 0), cv::NORM_INF), 0.0);
-  const hid_t stamps = H5Dopen2(file, "/time_syn/left", H5P_DEFAULT);
-  std::vector<int64_t> left(2);
-  ASSERT_GE(H5Dread(stamps, H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, left.data()), 0);
-  EXPECT_EQ(left, (std::vector<int64_t>{secToNs(10), secToNs(11)}));
-  const hid_t joints = H5Dopen2(file, "/kinematic/PSM1/measured_js/effort", H5P_DEFAULT);
-  std::vector<double> effort(12);
-  ASSERT_GE(H5Dread(joints, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, effort.data()), 0);
-  EXPECT_EQ(effort, std::vector<double>(12, 0.75));
-  H5Dclose(joints);
-  H5Dclose(stamps);
-  H5Dclose(images);
-  H5Fclose(file);
+// The one latency summary of every report (surgsync.latency.summary): these keys, in this order;
+// a summary of nothing has count 0 and null figures.
+TEST(ReportStats, LatencySummaryHasTheSharedKeys) {
+  const json some = latencySummaryJson(summarize({1.0, 3.0}));
+  std::vector<std::string> keys;
+  for (const auto& item : some.items()) keys.push_back(item.key());
+  std::sort(keys.begin(), keys.end());
+  EXPECT_EQ(keys, (std::vector<std::string>{"count", "max_ms", "mean_ms", "median_ms", "p99_ms", "std_ms"}));
+  EXPECT_DOUBLE_EQ(some["mean_ms"].get<double>(), 2.0);
+  const json none = latencySummaryJson(summarize({}));
+  EXPECT_EQ(none["count"], 0);
+  EXPECT_TRUE(none["mean_ms"].is_null() && none["max_ms"].is_null());
 }

@@ -16,6 +16,7 @@ import os
 import pathlib
 import signal
 import sys
+import tempfile
 import time
 import unittest
 import xmlrpc.client
@@ -26,6 +27,7 @@ import rosgraph
 import rospy
 import rostest
 
+from surgsync.clip import hdf5 as clip_hdf5
 from surgsync.clip import validate as clip_validate
 from surgsync.clip.reader import RawClip
 from surgsync.clip.schema import KINEMATIC_TOPICS, stamp_from_dict
@@ -127,12 +129,12 @@ class OnlineRecorderClip(unittest.TestCase):
         for topic, values in latencies.items():
             got = per_topic[topic]
             self.assertEqual(got["count"], len(values), topic)
-            for key, expected in (("mean", np.mean(values)), ("std", np.std(values)),
-                                  ("median", np.median(values)), ("p99", np.percentile(values, 99)),
-                                  ("max", np.max(values))):
+            for key, expected in (("mean_ms", np.mean(values)), ("std_ms", np.std(values)),
+                                  ("median_ms", np.median(values)), ("p99_ms", np.percentile(values, 99)),
+                                  ("max_ms", np.max(values))):
                 self.assertAlmostEqual(got[key], expected, places=6, msg=f"{topic} {key}")
         every = np.concatenate([np.asarray(v) for v in latencies.values()])
-        self.assertAlmostEqual(self.report["latency_ms"]["all_topics"]["mean"], float(np.mean(every)), places=6)
+        self.assertAlmostEqual(self.report["latency_ms"]["all_topics"]["mean_ms"], float(np.mean(every)), places=6)
         tolerance_ms = self.report["settings"]["tolerance_ms"]
         for topic, values in latencies.items():
             limit = self.report["settings"]["side_tolerance_ms"] if topic == "side" else tolerance_ms
@@ -214,8 +216,11 @@ class OnlineRecorderGroundTruth(OnlineRecorderClip):
                 mismatches.append(f"frame {index} right image: {ts['images']['right']} vs {right}")
         self.assertEqual(mismatches, [], "\n".join(mismatches[:20]))
 
-    def test_hdf5_copy_matches_the_clip(self):
-        with h5py.File(self.clip_path / "clip.h5", "r") as h5:
+    def test_hdf5_export_of_the_recorded_clip_matches_it(self):
+        """The toolbox's HDF5 exporter (surgsync.clip.hdf5) on a clip the recorder wrote."""
+        out = pathlib.Path(tempfile.mkdtemp()) / "clip.h5"
+        clip_hdf5.export_clip(self.clip_path, out)
+        with h5py.File(out, "r") as h5:
             self.assertEqual(h5.attrs["format"], b"surgsync-clip-hdf5" if isinstance(h5.attrs["format"], bytes)
                              else "surgsync-clip-hdf5")
             self.assertEqual(h5["image/left"].shape[0], len(self.clip))

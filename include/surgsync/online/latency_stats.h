@@ -19,7 +19,12 @@ struct Summary {
 };
 
 Summary summarize(std::vector<double> values);
+// {count, mean, std, median, p99, max}: a summary in any unit (the packet rate, in Hz).
 nlohmann::json summaryJson(const Summary& summary);
+// A latency summary of values in ms, in the one form every report uses (Python:
+// surgsync.latency.summary): {count, mean_ms, std_ms, median_ms, p99_ms, max_ms}; for no values
+// count 0 and null figures.
+nlohmann::json latencySummaryJson(const Summary& summary);
 
 // Achieved packet rate: packets per whole second of reference time, first packet to last
 // (partial last second left out). Returns mean/std over those seconds (count = seconds).

@@ -28,7 +28,6 @@ struct OnlineRecorderConfig {
   std::string jpeg_decode = "accurate";  // compressed cameras: accurate | fast (recorder/jpeg.h)
   int png_compression = 1;             // libdeflate / opencv: zlib level 0 (stored) .. 9
   std::string dataset = "online";      // clip folder under data_root; must start with "online"
-  bool hdf5 = false;                   // also write <clip>/clip.h5 (hdf5_export.h) at the end
   bool write = true;                   // false: match and publish on ~synced only, no clip
   bool publish_synced = true;          // publish every admitted packet on ~synced (SyncedFrame)
   int synced_queue_size = 4;           // packets waiting for the ~synced publisher thread

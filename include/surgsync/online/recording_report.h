@@ -18,7 +18,7 @@ struct FrameStamps {
   std::vector<int64_t> stamps_ns;  // by stream index; 0 = absent
 };
 
-// {"per_topic": {stream id: summary}, "all_topics": summary}, summaries as summaryJson.
+// {"per_topic": {stream id: summary}, "all_topics": summary}, summaries as latencySummaryJson.
 nlohmann::json latencyReport(const std::vector<recorder::StreamSpec>& streams,
                              const std::vector<FrameStamps>& frames);
 

@@ -60,7 +60,7 @@ def online(args) -> None:
     print(f"  disk {report['disk_mb_per_s']:.0f} MB/s; PNG {report['png']['encoder']}, packets at effort "
           f"{report['png'].get('packets_at_effort', {})}; drops: {report['drops']['match_total']} unmatched, "
           f"{report['drops']['queue_overflow']} queue overflows")
-    print(f"  stamp-to-stamp latency to the left image: mean {lat['mean']:.3f} ms, p99 {lat['p99']:.3f}; "
+    print(f"  stamp-to-stamp latency to the left image: mean {lat['mean_ms']:.3f} ms, p99 {lat['p99_ms']:.3f}; "
           f"camera latency removed: " + ", ".join(f"{c} {v['latency_ms']:.1f} ms ({v['source'].split(' ')[0]})"
                                                   for c, v in report["camera_latency_ms"].items()))
     if report.get("synced"):

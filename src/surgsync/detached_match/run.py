@@ -14,7 +14,7 @@ from ..clip.io import atomic_write_json
 from ..clip.writer import ClipWriter, next_clip_dir
 from ..rawlog.reader import RawLogError
 from ..rawlog.recording import RawRecording
-from . import output
+from . import kinematics_export, output
 from .options import OFFLINE_DATASET, REPORT_FILE, SOURCE_FILE, MatchError, MatchOptions
 from .plan import plan_frame, plan_match
 from .records import LatencyStatistics, arm_rates_hz, frame_records
@@ -153,9 +153,14 @@ def _report(recording: RawRecording, raw_dir, plan, options: MatchOptions, clip:
 
 def run_match(raw_dir, data_root, options: MatchOptions,
               progress: Optional[Callable[[int, int], None]] = None,
-              log: Callable[[str], None] = print) -> MatchResult:
-    """Match a raw log into <data_root>/offline_data/<n>/; progress(done, total) after each frame."""
+              log: Callable[[str], None] = print, export_kinematics: Optional[str] = None) -> MatchResult:
+    """Match a raw log into <data_root>/offline_data/<n>/; progress(done, total) after each frame.
+
+    export_kinematics "csv" or "parquet": also every raw sample per topic into the clip
+    (surgsync.detached_match.kinematics_export), written before the clip is finalized."""
     options.check()
+    if export_kinematics is not None:
+        kinematics_export.check_format(export_kinematics)
     started = time.monotonic()
     raw_dir = pathlib.Path(raw_dir)
     recording = _open_recording(raw_dir, options, log)
@@ -170,7 +175,13 @@ def run_match(raw_dir, data_root, options: MatchOptions,
         if count:
             log(f"warning: {stream_id} absent from {count} frame(s): no samples around the frame's stamp at "
                 f"most {options.kinematic_max_gap_ms:g} ms apart (a pause or the stream's ends)")
+    exported = []
+    if export_kinematics is not None:
+        exported = kinematics_export.export_kinematics(recording, clip.path, export_kinematics)
+        log(f"every kinematic sample: {len(exported)} {export_kinematics} file(s) in "
+            f"{clip.path / kinematics_export.EXPORT_FOLDER}")
     report = _report(recording, raw_dir, plan, options, clip, latency, absent, time.monotonic() - started)
+    report["kinematics_export"] = [str(path.relative_to(clip.path)) for path in exported]
     atomic_write_json(clip.path / REPORT_FILE, report)
     clip.writer.finalize(output.clip_meta(recording))
     return MatchResult(clip_dir=clip.path, frames=len(plan), resumed_frames=clip.resumed_frames, report=report)

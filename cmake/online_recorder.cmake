@@ -14,7 +14,8 @@ add_library(surgsync_online
   src/online/png_encoder.cpp
   src/online/recording_report.cpp
   src/online/synced_frame.cpp
-  src/online/synced_publisher.cpp)
+  src/online/synced_publisher.cpp
+  src/online/thread_priority.cpp)
 add_dependencies(surgsync_online ${PROJECT_NAME}_generate_messages_cpp)
 target_include_directories(surgsync_online PUBLIC ${LIBDEFLATE_INCLUDE_DIR})
 target_compile_definitions(surgsync_online PRIVATE SURGSYNC_VERSION="${surgsync_VERSION}")
@@ -42,7 +43,8 @@ if(CATKIN_ENABLE_TESTING)
     test/gtest/test_online_sync_policy.cpp
     test/gtest/test_online_packet_queue.cpp
     test/gtest/test_online_clip.cpp
-    test/gtest/test_png_effort_control.cpp)
+    test/gtest/test_png_effort_control.cpp
+    test/gtest/test_online_thread_priority.cpp)
   if(TARGET test_online_recorder)
     target_link_libraries(test_online_recorder surgsync_online GTest::gtest_main)
   endif()

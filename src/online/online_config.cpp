@@ -40,6 +40,9 @@ std::string validateOnlineConfig(const OnlineRecorderConfig& c) {
   }
   if (c.queue_size < 1) return "~queue_size must be >= 1";
   if (c.synced_queue_size < 1) return "~synced_queue_size must be >= 1";
+  if (c.realtime_priority < 0 || c.realtime_priority > 99) {
+    return "~realtime_priority must be 0 (normal scheduling) .. 99";
+  }
   if (!c.write && !c.publish_synced) {
     return "~write false needs ~publish_synced true (nothing would be written or published)";
   }
@@ -90,6 +93,7 @@ bool readOnlineConfig(const ros::NodeHandle& nh, OnlineRecorderConfig* config,
   nh.param<bool>("write", c.write, c.write);
   nh.param<bool>("publish_synced", c.publish_synced, c.publish_synced);
   nh.param<int>("synced_queue_size", c.synced_queue_size, c.synced_queue_size);
+  nh.param<int>("realtime_priority", c.realtime_priority, c.realtime_priority);
   nh.param<double>("status_period", c.status_period_s, c.status_period_s);
   *error = validateOnlineConfig(c);
   if (!error->empty()) return false;

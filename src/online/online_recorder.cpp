@@ -1,15 +1,12 @@
 #include "surgsync/online/online_recorder.h"
 
-#include <sys/resource.h>
-#include <sys/syscall.h>
-#include <unistd.h>
-
 #include <algorithm>
 #include <cmath>
 #include <deque>
 #include <filesystem>
 
 #include "online_recorder_internal.h"
+#include "surgsync/online/thread_priority.h"
 #include "surgsync/recorder/calibration_io.h"
 #include "surgsync/recorder/conversions.h"
 #include "surgsync/recorder/file_io.h"
@@ -157,7 +154,8 @@ bool OnlineRecorder::start() {
   }
   if (config_.publish_synced) {
     synced_ = std::make_unique<SyncedPublisher>(private_nh_, streams_, config_.common.streams.arms,
-                                                static_cast<size_t>(config_.synced_queue_size));
+                                                static_cast<size_t>(config_.synced_queue_size),
+                                                config_.realtime_priority);
     ROS_INFO("online_recorder: publishing every packet on %s/synced", private_nh_.getNamespace().c_str());
   }
   sync_running_ = true;
@@ -239,6 +237,12 @@ void OnlineRecorder::syncLoop() {
   constexpr std::chrono::milliseconds kMinRateWindow(50);
   using Clock = std::chrono::steady_clock;
   std::deque<std::pair<Clock::time_point, std::map<std::string, uint64_t>>> snapshots;
+  std::string realtime_error;
+  if (!setThisThreadRealtime(config_.realtime_priority, &realtime_error)) {
+    ROS_WARN("online_recorder: matching thread at normal priority: %s; the live packets' tail "
+             "latency grows on a loaded machine (docs/online_recording.md#thread-priorities)",
+             realtime_error.c_str());
+  }
   while (sync_running_) {
     std::vector<Policy::Match> matches;
     int64_t decided_after_ns = 0;
@@ -317,8 +321,11 @@ void OnlineRecorder::emit(std::vector<Policy::Match>&& matches, int64_t decided_
 void OnlineRecorder::writerLoop() {
   // The writers are the bulk of the CPU; below normal priority they take what receiving, matching
   // and publishing ~synced leave (those must not wait behind a PNG), and the adaptive effort and
-  // the queue absorb the difference. Linux: a thread's own nice value.
-  setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), kWriterNice);
+  // the queue absorb the difference.
+  std::string nice_error;
+  if (!setThisThreadNice(kWriterNice, &nice_error)) {
+    ROS_WARN_ONCE("online_recorder: writer threads at normal priority (%s)", nice_error.c_str());
+  }
   PngBackend backend = PngBackend::kFast;
   parsePngBackend(config_.png_encoder, &backend);
   PngEncoder encoder(backend, png_effort_ ? config_.png_effort : config_.png_compression);

@@ -2,6 +2,7 @@
 
 #include "surgsync/online/latency_stats.h"
 #include "surgsync/online/synced_frame.h"
+#include "surgsync/online/thread_priority.h"
 #include "surgsync/recorder/time_units.h"
 
 #include "online_recorder_internal.h"  // nowNs
@@ -10,8 +11,11 @@ namespace surgsync {
 namespace online {
 
 SyncedPublisher::SyncedPublisher(ros::NodeHandle& private_nh, std::vector<recorder::StreamSpec> streams,
-                                 std::vector<std::string> arms, size_t queue_size)
-    : streams_(std::move(streams)), arms_(std::move(arms)), queue_(queue_size) {
+                                 std::vector<std::string> arms, size_t queue_size, int realtime_priority)
+    : streams_(std::move(streams)),
+      arms_(std::move(arms)),
+      requested_realtime_priority_(realtime_priority),
+      queue_(queue_size) {
   // roscpp's own per-subscriber queue: as short as ours, so that a slow TCP subscriber gets the
   // newest packets (its losses show as gaps in frame_index there).
   publisher_ = private_nh.advertise<SyncedFrame>("synced", static_cast<uint32_t>(queue_size));
@@ -36,6 +40,11 @@ void SyncedPublisher::stop() {
 }
 
 void SyncedPublisher::run() {
+  // The matching thread has already said why when it is not permitted.
+  std::string error;
+  if (setThisThreadRealtime(requested_realtime_priority_, &error)) {
+    realtime_priority_ = requested_realtime_priority_;
+  }
   while (std::optional<Item> item = queue_.pop()) {
     if (publisher_.getNumSubscribers() == 0) {
       std::lock_guard<std::mutex> lock(mutex_);
@@ -62,6 +71,7 @@ nlohmann::json SyncedPublisher::report() const {
           {"published", published_},
           {"dropped_queue_full", queue_.droppedCount()},
           {"without_subscriber", without_subscriber_},
+          {"realtime_priority", realtime_priority_.load()},
           {"latency_ms", summaryJson(summarize(latency_ms_))},
           {"decision_ms", summaryJson(summarize(decision_ms_))},
           {"handoff_ms", summaryJson(summarize(handoff_ms_))},

@@ -9,7 +9,9 @@ not have cost the clip a frame (no writer queue overflow, every admitted packet 
 """
 import argparse
 import json
+import os
 import pathlib
+import resource
 import shutil
 import subprocess
 import sys
@@ -131,6 +133,11 @@ class SyncedPublishChecks(unittest.TestCase):
         for part in ("decision_ms", "handoff_ms", "publish_ms"):  # the latency's parts, per packet
             self.assertEqual(synced[part]["count"], synced["latency_ms"]["count"], part)
             self.assertGreaterEqual(synced[part]["median"], 0.0, part)
+
+    def test_publisher_thread_got_the_realtime_priority_where_permitted(self):
+        # realtime_priority 10 (the default): root always may; other users only with RLIMIT_RTPRIO.
+        granted = os.geteuid() == 0 or resource.getrlimit(resource.RLIMIT_RTPRIO)[0] >= 10
+        self.assertEqual(self.r.report["synced"]["realtime_priority"], 10 if granted else 0)
 
     def test_each_packet_equals_its_clip_frame(self):
         checked = 0

@@ -30,8 +30,9 @@ namespace online {
 
 class SyncedPublisher {
  public:
+  // `realtime_priority`: SCHED_FIFO priority asked for the publishing thread (0: normal).
   SyncedPublisher(ros::NodeHandle& private_nh, std::vector<recorder::StreamSpec> streams,
-                  std::vector<std::string> arms, size_t queue_size);
+                  std::vector<std::string> arms, size_t queue_size, int realtime_priority);
   ~SyncedPublisher();
   SyncedPublisher(const SyncedPublisher&) = delete;
   SyncedPublisher& operator=(const SyncedPublisher&) = delete;
@@ -41,8 +42,9 @@ class SyncedPublisher {
   void offer(const Packet& packet, int64_t decided_after_ns, int64_t decided_ns);
   // Publishes what is queued, then stops the thread.
   void stop();
-  // {"topic", "offered", "published", "dropped_queue_full", "without_subscriber", "latency_ms",
-  //  "decision_ms", "handoff_ms", "publish_ms"}.
+  // {"topic", "offered", "published", "dropped_queue_full", "without_subscriber",
+  //  "realtime_priority" (the publishing thread's, 0 when normal), "latency_ms", "decision_ms",
+  //  "handoff_ms", "publish_ms"}.
   nlohmann::json report() const;
 
  private:
@@ -55,6 +57,8 @@ class SyncedPublisher {
 
   std::vector<recorder::StreamSpec> streams_;
   std::vector<std::string> arms_;
+  const int requested_realtime_priority_;
+  std::atomic<int> realtime_priority_{0};
   ros::Publisher publisher_;
   PacketQueue<Item> queue_;
   std::thread thread_;

@@ -192,12 +192,11 @@ bool OnlineRecorder::writeCalibrationFromCameraInfo(bool final, std::string* err
   return true;
 }
 
-nlohmann::json OnlineRecorder::buildReport(const std::string& stop_reason, bool cut_short,
-                                           int64_t cutoff_ns,
-                                           const std::vector<FrameStamps>& frames) const {
-  using nlohmann::json;
-  const OnlineRecorderConfig& c = config_;
-  json settings = {
+namespace {
+
+// The settings that shaped the clip, as read (report "settings").
+nlohmann::json settingsJson(const OnlineRecorderConfig& c) {
+  return {
       {"arms", c.common.streams.arms},
       {"camera_ns", c.common.streams.camera_ns},
       {"mono", c.common.streams.mono},
@@ -225,57 +224,86 @@ nlohmann::json OnlineRecorder::buildReport(const std::string& stop_reason, bool 
       {"publish_synced", c.publish_synced},
       {"synced_queue_size", c.synced_queue_size},
   };
-  json png = {{"encoder", c.png_encoder}};
-  if (png_effort_) {
-    const PngEffortControl::Stats effort = png_effort_->stats();
+}
+
+nlohmann::json versionsJson() {
+  return {{"surgsync", SURGSYNC_VERSION},
+          {"roscpp", std::to_string(ROS_VERSION_MAJOR) + "." + std::to_string(ROS_VERSION_MINOR) + "." +
+                         std::to_string(ROS_VERSION_PATCH)},
+          {"opencv", CV_VERSION},
+          {"libdeflate", LIBDEFLATE_VERSION_STRING}};
+}
+
+nlohmann::json pngJson(const std::string& encoder, const PngEffortControl* effort_control) {
+  nlohmann::json png = {{"encoder", encoder}};
+  if (effort_control) {
+    const PngEffortControl::Stats effort = effort_control->stats();
     png["effort_lowered"] = effort.lowered;
     png["effort_raised"] = effort.raised;
     png["packets_at_effort"] = {{"0", effort.written_at_effort[0]},
                                 {"1", effort.written_at_effort[1]},
                                 {"2", effort.written_at_effort[2]}};
   }
-  json versions = {{"surgsync", SURGSYNC_VERSION},
-                   {"roscpp", std::to_string(ROS_VERSION_MAJOR) + "." +
-                                  std::to_string(ROS_VERSION_MINOR) + "." +
-                                  std::to_string(ROS_VERSION_PATCH)},
-                   {"opencv", CV_VERSION},
-                   {"libdeflate", LIBDEFLATE_VERSION_STRING}};
-  std::lock_guard<std::mutex> policy_lock(policy_mutex_);
-  const SyncStats& stats = policy_->stats();
-  json streams = json::array();
-  json match_drops = json::object();
-  json optional_absent = json::object();
-  json zero_stamps = json::object();
-  json duplicate_stamps = json::object();
-  json out_of_order = json::object();
-  json stamp_jumps = json::object();
-  json stamped_ahead = json::object();
-  for (const StreamSpec& spec : streams_) {
+  return png;
+}
+
+// The per-stream part of the report: one entry per stream, and per counter the streams where it
+// is not 0.
+struct StreamsReport {
+  nlohmann::json streams = nlohmann::json::array();
+  nlohmann::json match_drops = nlohmann::json::object();
+  nlohmann::json optional_absent = nlohmann::json::object();
+  nlohmann::json zero_stamps = nlohmann::json::object();
+  nlohmann::json duplicate_stamps = nlohmann::json::object();
+  nlohmann::json out_of_order = nlohmann::json::object();
+  nlohmann::json stamp_jumps = nlohmann::json::object();
+  nlohmann::json stamped_ahead = nlohmann::json::object();
+};
+
+template <typename Policy>
+StreamsReport streamsReport(const std::vector<StreamSpec>& specs, const SyncStats& stats, const Policy& policy,
+                            const recorder::SubscriberSet& subscribers) {
+  using nlohmann::json;
+  StreamsReport r;
+  for (const StreamSpec& spec : specs) {
     const SyncStreamStats& st = stats.streams[spec.index];
     json misses = json::object();
     for (int cause = 0; cause < kMissCauseCount; ++cause) {
       misses[missCauseName(static_cast<MissCause>(cause))] = st.misses[cause];
     }
-    if (st.misses_total() > 0) {
-      (policy_->options(spec.index).required ? match_drops : optional_absent)[spec.id] = misses;
-    }
-    if (st.zero_stamps > 0) zero_stamps[spec.id] = st.zero_stamps;
-    if (st.duplicate_stamps > 0) duplicate_stamps[spec.id] = st.duplicate_stamps;
-    if (st.out_of_order > 0) out_of_order[spec.id] = st.out_of_order;
-    if (st.stamp_jumps > 0) stamp_jumps[spec.id] = st.stamp_jumps;
-    if (st.ahead > 0) stamped_ahead[spec.id] = st.ahead;
-    streams.push_back({{"id", spec.id},
-                       {"topic", spec.topic},
-                       {"required", policy_->options(spec.index).required},
-                       {"messages", subscribers_->messageCount(spec.index)},
-                       {"rejected", subscribers_->rejectedCount(spec.index)},
-                       {"zero_stamps", st.zero_stamps},
-                       {"duplicate_stamps", st.duplicate_stamps},
-                       {"out_of_order", st.out_of_order},
-                       {"stamp_jumps", st.stamp_jumps},
-                       {"stamped_ahead", st.ahead},
-                       {"evicted_unused", st.evicted}});
+    const bool required = policy.options(spec.index).required;
+    if (st.misses_total() > 0) (required ? r.match_drops : r.optional_absent)[spec.id] = misses;
+    if (st.zero_stamps > 0) r.zero_stamps[spec.id] = st.zero_stamps;
+    if (st.duplicate_stamps > 0) r.duplicate_stamps[spec.id] = st.duplicate_stamps;
+    if (st.out_of_order > 0) r.out_of_order[spec.id] = st.out_of_order;
+    if (st.stamp_jumps > 0) r.stamp_jumps[spec.id] = st.stamp_jumps;
+    if (st.ahead > 0) r.stamped_ahead[spec.id] = st.ahead;
+    r.streams.push_back({{"id", spec.id},
+                         {"topic", spec.topic},
+                         {"required", required},
+                         {"messages", subscribers.messageCount(spec.index)},
+                         {"rejected", subscribers.rejectedCount(spec.index)},
+                         {"zero_stamps", st.zero_stamps},
+                         {"duplicate_stamps", st.duplicate_stamps},
+                         {"out_of_order", st.out_of_order},
+                         {"stamp_jumps", st.stamp_jumps},
+                         {"stamped_ahead", st.ahead},
+                         {"evicted_unused", st.evicted}});
   }
+  return r;
+}
+
+}  // namespace
+
+nlohmann::json OnlineRecorder::buildReport(const std::string& stop_reason, bool cut_short,
+                                           int64_t cutoff_ns,
+                                           const std::vector<FrameStamps>& frames) const {
+  using nlohmann::json;
+  const OnlineRecorderConfig& c = config_;
+  const json png = pngJson(c.png_encoder, png_effort_.get());  // before the locks, as it always was
+  std::lock_guard<std::mutex> policy_lock(policy_mutex_);
+  const SyncStats& stats = policy_->stats();
+  const StreamsReport per_stream = streamsReport(streams_, stats, *policy_, *subscribers_);
   std::vector<int64_t> reference_stamps;
   for (const FrameStamps& f : frames) reference_stamps.push_back(f.reference_ns);
   std::lock_guard<std::mutex> results_lock(results_mutex_);
@@ -283,8 +311,8 @@ nlohmann::json OnlineRecorder::buildReport(const std::string& stop_reason, bool 
       std::chrono::duration<double>(std::chrono::steady_clock::now() - started_wall_).count();
   return {
       {"recorder", recorderVersion()},
-      {"versions", versions},
-      {"settings", settings},
+      {"versions", versionsJson()},
+      {"settings", settingsJson(c)},
       {"clip", clip_ ? json(clip_->clipDir()) : json(nullptr)},
       {"started_ns", started_ns_},
       {"cutoff_ns", cutoff_ns},
@@ -292,7 +320,7 @@ nlohmann::json OnlineRecorder::buildReport(const std::string& stop_reason, bool 
       {"stop_reason", stop_reason},
       {"cut_short", cut_short},
       {"contact_sensors", c.common.streams.contact_arms},
-      {"streams", streams},
+      {"streams", per_stream.streams},
       {"references_received", stats.references},
       {"packets_admitted", stats.admitted},
       {"packets_written", frames.size()},
@@ -306,19 +334,19 @@ nlohmann::json OnlineRecorder::buildReport(const std::string& stop_reason, bool 
       {"non_finite_values_written_as_0", non_finite_values_},
       {"drops",
        {{"match_total", stats.dropped},
-        {"match_by_stream", match_drops},
+        {"match_by_stream", per_stream.match_drops},
         {"queue_overflow", queue_->droppedCount()},
         {"write_failed", write_failures_},
         {"reference_out_of_order", stats.out_of_order_references},
         {"reference_after_cutoff", stats.after_cutoff},
         {"reference_before_stream_start", stats.before_start},
         {"reference_evicted", stats.streams[0].evicted},
-        {"zero_stamps", zero_stamps},
-        {"duplicate_stamps", duplicate_stamps},
-        {"stamp_jumps", stamp_jumps}}},
-      {"out_of_order_samples", out_of_order},
-      {"stamped_ahead_samples", stamped_ahead},
-      {"optional_absent", optional_absent},
+        {"zero_stamps", per_stream.zero_stamps},
+        {"duplicate_stamps", per_stream.duplicate_stamps},
+        {"stamp_jumps", per_stream.stamp_jumps}}},
+      {"out_of_order_samples", per_stream.out_of_order},
+      {"stamped_ahead_samples", per_stream.stamped_ahead},
+      {"optional_absent", per_stream.optional_absent},
       {"rate_hz", summaryJson(ratePerSecond(reference_stamps))},
       {"latency_ms", latencyReport(streams_, frames)},
   };

@@ -89,12 +89,16 @@ void SubscriberSet::warnSilentTopics() {
   }
 }
 
-void SubscriberSet::subscribeStream(const StreamSpec& spec) {
+std::function<void(const std::string&)> SubscriberSet::rejecter(const StreamSpec& spec) {
   Counters& counter = counters_[spec.index];
-  auto reject = [&spec, &counter](const std::string& why) {
+  return [&spec, &counter](const std::string& why) {
     counter.rejected.fetch_add(1);
     ROS_WARN_THROTTLE(5.0, "%s: message ignored: %s", spec.topic.c_str(), why.c_str());
   };
+}
+
+void SubscriberSet::subscribeStream(const StreamSpec& spec) {
+  Counters& counter = counters_[spec.index];
   switch (spec.kind) {
     case SampleKind::kJointState: {
       boost::function<void(const ros::MessageEvent<sensor_msgs::JointState const>&)> cb =
@@ -106,31 +110,9 @@ void SubscriberSet::subscribeStream(const StreamSpec& spec) {
       subscribers_.push_back(subscribeEvents(nh_, spec.topic, kKinematicQueue, cb));
       break;
     }
-    case SampleKind::kPose: {
-      // *_cp is PoseStamped since dVRK 2.2 and TransformStamped before: accept whichever the
-      // publisher advertises, deciding per message on its datatype.
-      boost::function<void(const ros::MessageEvent<topic_tools::ShapeShifter const>&)> cb =
-          [this, &spec, &counter,
-           reject](const ros::MessageEvent<topic_tools::ShapeShifter const>& event) {
-            const auto& msg = event.getMessage();
-            const int64_t receive_ns = receiptNs(event.getReceiptTime());
-            const std::string& type = msg->getDataType();
-            if (type == "geometry_msgs/PoseStamped") {
-              counter.messages.fetch_add(1);
-              callbacks_.on_kinematic(
-                  spec, fromPoseStamped(*msg->instantiate<geometry_msgs::PoseStamped>(), receive_ns));
-            } else if (type == "geometry_msgs/TransformStamped") {
-              counter.messages.fetch_add(1);
-              callbacks_.on_kinematic(
-                  spec, fromTransformStamped(*msg->instantiate<geometry_msgs::TransformStamped>(),
-                                             receive_ns));
-            } else {
-              reject("type " + type + " (expected PoseStamped or TransformStamped)");
-            }
-          };
-      subscribers_.push_back(subscribeEvents(nh_, spec.topic, kKinematicQueue, cb));
+    case SampleKind::kPose:
+      subscribePose(spec);
       break;
-    }
     case SampleKind::kTwist: {
       boost::function<void(const ros::MessageEvent<geometry_msgs::TwistStamped const>&)> cb =
           [this, &spec,
@@ -142,64 +124,101 @@ void SubscriberSet::subscribeStream(const StreamSpec& spec) {
       subscribers_.push_back(subscribeEvents(nh_, spec.topic, kKinematicQueue, cb));
       break;
     }
-    case SampleKind::kImage: {
-      if (spec.image_transport == ImageTransport::kCompressed) {
-        // The frame holds the CompressedImageConstPtr and points at its JPEG bytes (no copy, no
-        // decode here: whoever needs pixels decodes, on its own thread).
-        boost::function<void(const ros::MessageEvent<sensor_msgs::CompressedImage const>&)> cb =
-            [this, &spec, &counter,
-             reject](const ros::MessageEvent<sensor_msgs::CompressedImage const>& event) {
-              ImageFrame frame;
-              std::string error;
-              if (!fromCompressedImage(event.getMessage(), receiptNs(event.getReceiptTime()),
-                                       &frame, &error)) {
-                reject(error);
-                return;
-              }
-              counter.messages.fetch_add(1);
-              callbacks_.on_image(spec, std::move(frame));
-            };
-        subscribers_.push_back(subscribeEvents(nh_, spec.topic, image_queue_size_, cb));
-      } else {
-        // The event holds the ImageConstPtr; fromImage shares its buffer (no pixel copy for bgr8).
-        boost::function<void(const ros::MessageEvent<sensor_msgs::Image const>&)> cb =
-            [this, &spec, &counter,
-             reject](const ros::MessageEvent<sensor_msgs::Image const>& event) {
-              ImageFrame frame;
-              std::string error;
-              if (!fromImage(event.getMessage(), receiptNs(event.getReceiptTime()), &frame,
-                             &error)) {
-                reject(error);
-                return;
-              }
-              counter.messages.fetch_add(1);
-              callbacks_.on_image(spec, std::move(frame));
-            };
-        subscribers_.push_back(subscribeEvents(nh_, spec.topic, image_queue_size_, cb));
-      }
-      boost::function<void(const sensor_msgs::CameraInfoConstPtr&)> info_cb =
-          [this, &spec, &counter](const sensor_msgs::CameraInfoConstPtr& msg) {
-            counter.camera_infos.fetch_add(1);
-            if (callbacks_.on_camera_info) callbacks_.on_camera_info(spec, fromCameraInfo(*msg));
-          };
-      subscribers_.push_back(nh_.subscribe(spec.info_topic, kSmallQueue, info_cb));
+    case SampleKind::kImage:
+      subscribeImage(spec);
       break;
-    }
-    case SampleKind::kContact: {
-      boost::function<void(const ros::MessageEvent<sensor_msgs::Joy const>&)> cb =
-          [this, &spec, &counter, reject](const ros::MessageEvent<sensor_msgs::Joy const>& event) {
-            ContactSample sample;
-            if (!fromContactJoy(*event.getMessage(), receiptNs(event.getReceiptTime()), &sample)) {
-              reject("Joy message without buttons");
-              return;
-            }
-            counter.messages.fetch_add(1);
-            callbacks_.on_contact(spec, std::move(sample));
-          };
-      subscribers_.push_back(subscribeEvents(nh_, spec.topic, kSmallQueue, cb));
+    case SampleKind::kContact:
+      subscribeContact(spec);
       break;
-    }
   }
+}
+
+void SubscriberSet::subscribePose(const StreamSpec& spec) {
+  Counters& counter = counters_[spec.index];
+  const auto reject = rejecter(spec);
+  // *_cp is PoseStamped since dVRK 2.2 and TransformStamped before: accept whichever the
+  // publisher advertises, deciding per message on its datatype.
+  boost::function<void(const ros::MessageEvent<topic_tools::ShapeShifter const>&)> cb =
+      [this, &spec, &counter,
+       reject](const ros::MessageEvent<topic_tools::ShapeShifter const>& event) {
+        const auto& msg = event.getMessage();
+        const int64_t receive_ns = receiptNs(event.getReceiptTime());
+        const std::string& type = msg->getDataType();
+        if (type == "geometry_msgs/PoseStamped") {
+          counter.messages.fetch_add(1);
+          callbacks_.on_kinematic(
+              spec, fromPoseStamped(*msg->instantiate<geometry_msgs::PoseStamped>(), receive_ns));
+        } else if (type == "geometry_msgs/TransformStamped") {
+          counter.messages.fetch_add(1);
+          callbacks_.on_kinematic(
+              spec, fromTransformStamped(*msg->instantiate<geometry_msgs::TransformStamped>(),
+                                         receive_ns));
+        } else {
+          reject("type " + type + " (expected PoseStamped or TransformStamped)");
+        }
+      };
+  subscribers_.push_back(subscribeEvents(nh_, spec.topic, kKinematicQueue, cb));
+}
+
+void SubscriberSet::subscribeImage(const StreamSpec& spec) {
+  Counters& counter = counters_[spec.index];
+  const auto reject = rejecter(spec);
+  if (spec.image_transport == ImageTransport::kCompressed) {
+    // The frame holds the CompressedImageConstPtr and points at its JPEG bytes (no copy, no
+    // decode here: whoever needs pixels decodes, on its own thread).
+    boost::function<void(const ros::MessageEvent<sensor_msgs::CompressedImage const>&)> cb =
+        [this, &spec, &counter,
+         reject](const ros::MessageEvent<sensor_msgs::CompressedImage const>& event) {
+          ImageFrame frame;
+          std::string error;
+          if (!fromCompressedImage(event.getMessage(), receiptNs(event.getReceiptTime()),
+                                   &frame, &error)) {
+            reject(error);
+            return;
+          }
+          counter.messages.fetch_add(1);
+          callbacks_.on_image(spec, std::move(frame));
+        };
+    subscribers_.push_back(subscribeEvents(nh_, spec.topic, image_queue_size_, cb));
+  } else {
+    // The event holds the ImageConstPtr; fromImage shares its buffer (no pixel copy for bgr8).
+    boost::function<void(const ros::MessageEvent<sensor_msgs::Image const>&)> cb =
+        [this, &spec, &counter,
+         reject](const ros::MessageEvent<sensor_msgs::Image const>& event) {
+          ImageFrame frame;
+          std::string error;
+          if (!fromImage(event.getMessage(), receiptNs(event.getReceiptTime()), &frame,
+                         &error)) {
+            reject(error);
+            return;
+          }
+          counter.messages.fetch_add(1);
+          callbacks_.on_image(spec, std::move(frame));
+        };
+    subscribers_.push_back(subscribeEvents(nh_, spec.topic, image_queue_size_, cb));
+  }
+  boost::function<void(const sensor_msgs::CameraInfoConstPtr&)> info_cb =
+      [this, &spec, &counter](const sensor_msgs::CameraInfoConstPtr& msg) {
+        counter.camera_infos.fetch_add(1);
+        if (callbacks_.on_camera_info) callbacks_.on_camera_info(spec, fromCameraInfo(*msg));
+      };
+  subscribers_.push_back(nh_.subscribe(spec.info_topic, kSmallQueue, info_cb));
+}
+
+void SubscriberSet::subscribeContact(const StreamSpec& spec) {
+  Counters& counter = counters_[spec.index];
+  const auto reject = rejecter(spec);
+  boost::function<void(const ros::MessageEvent<sensor_msgs::Joy const>&)> cb =
+      [this, &spec, &counter, reject](const ros::MessageEvent<sensor_msgs::Joy const>& event) {
+        ContactSample sample;
+        if (!fromContactJoy(*event.getMessage(), receiptNs(event.getReceiptTime()), &sample)) {
+          reject("Joy message without buttons");
+          return;
+        }
+        counter.messages.fetch_add(1);
+        callbacks_.on_contact(spec, std::move(sample));
+      };
+  subscribers_.push_back(subscribeEvents(nh_, spec.topic, kSmallQueue, cb));
 }
 
 }  // namespace recorder

@@ -58,6 +58,12 @@ class SubscriberSet {
  private:
   struct Counters;
   void subscribeStream(const StreamSpec& spec);
+  // One per kind that needs more than a plain callback (type check, transports, camera_info).
+  void subscribePose(const StreamSpec& spec);
+  void subscribeImage(const StreamSpec& spec);
+  void subscribeContact(const StreamSpec& spec);
+  // Counts a message that could not be converted and says why (throttled).
+  std::function<void(const std::string&)> rejecter(const StreamSpec& spec);
   void warnSilentTopics();
 
   ros::NodeHandle nh_;

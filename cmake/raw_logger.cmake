@@ -25,7 +25,7 @@ if(CATKIN_ENABLE_TESTING)
 endif()
 
 # The node class (ROS side) and the thin executable.
-add_library(surgsync_raw_logger src/offline/raw_logger.cpp)
+add_library(surgsync_raw_logger src/offline/raw_logger.cpp src/offline/raw_logger_params.cpp)
 target_link_libraries(surgsync_raw_logger PUBLIC surgsync_offline surgsync_recorder_common ${catkin_LIBRARIES})
 add_dependencies(surgsync_raw_logger ${catkin_EXPORTED_TARGETS})
 add_executable(raw_logger nodes/raw_logger.cpp)

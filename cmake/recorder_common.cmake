@@ -20,6 +20,7 @@ add_library(surgsync_recorder_common
   src/recorder/camera_latency.cpp
   src/recorder/conversions.cpp
   src/recorder/meta_data.cpp
+  src/recorder/param_reader.cpp
   src/recorder/recording.cpp
   src/recorder/recorder_config.cpp
   src/recorder/stop_control.cpp

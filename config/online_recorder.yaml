@@ -4,7 +4,7 @@ tolerance_ms: 10.0        # a packet is admitted only if every required stream h
 side_tolerance_ms: 20.0   # the side camera's own tolerance (30 Hz: frames 33 ms apart)
 contact_max_age_ms: 500.0 # held contact state: the latest at or before the left stamp, if no older than this
 arrival_wait_ms: 900.0    # a stream with no sample after the left stamp yet: wait this long past stamp + tolerance before deciding (a simulated dVRK on a saturated 2-core machine lagged up to 0.37 s, and its samples then arrived later still)
-buffer_span: 1.0          # s of stamps kept per stream (1 kHz kinematics: ~1000 samples)
+buffer_span_s: 1.0        # s of stamps kept per stream (1 kHz kinematics: ~1000 samples); was buffer_span (still read, with a warning)
 max_stamp_lead_ms: 500.0  # a sample stamped further ahead of its arrival time is a clock jump: never used, counted
 queue_size: 16            # matched packets waiting for the writers; when full the oldest is dropped (counted)
 writer_threads: 2         # PNG/JSON writer threads: one per core (4 on 2 cores wrote 25 packets/s where 2 wrote 30: more threads only contend for the caches)
@@ -19,4 +19,4 @@ write: true               # false: match and publish on ~synced only (live use, 
 publish_synced: true      # publish every admitted packet live on ~synced (surgsync/SyncedFrame; converted only while somebody subscribes)
 synced_queue_size: 4      # packets waiting for the ~synced publisher; full: the oldest is dropped (counted), matching and writing never wait
 realtime_priority: 10     # SCHED_FIFO priority of the matching and ~synced threads (a few % of a core) where the system grants it (RLIMIT_RTPRIO / CAP_SYS_NICE); else normal, with a warning; 0: normal
-status_period: 1.0        # s between live status lines
+status_period_s: 1.0      # s between live status lines (0: none); was status_period (still read, with a warning)

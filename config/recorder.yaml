@@ -13,8 +13,8 @@ contact_arms: []            # PSMs with a contact sensor; empty list = every rec
 data_root: ~/surgsync_data  # clips go to <data_root>/online/<n>/ (offline: offline_raw/<n>/)
 calibration_dir: ""         # folder with left.yaml, right.yaml[, stereo_calib_params.json]; "": from camera_info
 hand_eye_dir: ""            # every *.json in it is copied to hand_eye_calibration/; "": folder left empty
-duration: 0.0               # s; stop after this long (0: until q, Ctrl-C or ~stop)
-no_data_warning: 3.0        # s; warn about each topic that received nothing this long after start
+duration_s: 0.0             # s; stop after this long (0: until q, Ctrl-C or ~stop); was duration (still read, with a warning)
+no_data_warning_s: 3.0      # s; warn about each topic that received nothing this long after start; was no_data_warning (still read, with a warning)
 # Capture latency of each camera (header stamp - time the frame was taken; a grabber stamps on
 # arrival). The online recorder matches on stamp - latency; the raw logger keeps raw stamps and
 # records the latency for detached_match.py. 0 = uncalibrated (said in the log and the report).
@@ -22,7 +22,7 @@ left_latency_ms: 0.0
 right_latency_ms: 0.0
 side_latency_ms: 0.0
 latency_file: ""            # latency_probe.py's JSON ({camera: {latency_ms, ...}}): overrides the three above for the cameras it names
-nodelet_exit_when_done: true  # nodelet only: when the recording ends (~duration, ~stop) shut the manager down, as the node exits; false: leave it and its other nodelets (cameras) running
+nodelet_exit_when_done: true  # nodelet only: when the recording ends (~duration_s, ~stop) shut the manager down, as the node exits; false: leave it and its other nodelets (cameras) running
 # meta_data.json ("" is written as null)
 user_id: ""
 skill_level: ""             # Expert | Intermediate | Novice | Others

@@ -2,7 +2,7 @@
      afterwards by `rosrun surgsync detached_match.py <raw_dir>`. Same arguments as
      record_online.launch, plus `codec`. Every parameter and its default: config/recorder.yaml
      (shared) and config/raw_logger.yaml; an argument left empty keeps that value.
-     Example: roslaunch surgsync record_offline.launch sim:=true duration:=10 side_camera:=true -->
+     Example: roslaunch surgsync record_offline.launch sim:=true duration_s:=10 side_camera:=true -->
 <launch>
   <arg name="arms" default="" doc="recorded arms, e.g. 'PSM1 PSM2 ECM'"/>
   <arg name="camera_ns" default="" doc="stereo rig namespace (default /endoscope)"/>
@@ -10,7 +10,8 @@
   <arg name="side_camera" default="" doc="true: record the side camera too"/>
   <arg name="image_transport" default="raw" doc="raw (sensor_msgs/Image on image_raw) or compressed (JPEG CompressedImage on image_raw/compressed), every camera; with sim:=true camera_sim publishes that way"/>
   <arg name="data_root" default="" doc="raw logs go to DATA_ROOT/offline_raw/N/"/>
-  <arg name="duration" default="" doc="s; stop after this long (0: until q, Ctrl-C or ~stop)"/>
+  <arg name="duration_s" default="" doc="s; stop after this long (0: until q, Ctrl-C or ~stop)"/>
+  <arg name="duration" default="" doc="deprecated name of duration_s (still accepted; duration_s wins)"/>
   <arg name="latency_file" default="" doc="camera latencies measured by latency_probe.py (JSON); empty: the *_latency_ms args"/>
   <arg name="left_latency_ms" default="" doc="left camera capture latency (header stamp - capture time), ms"/>
   <arg name="right_latency_ms" default="" doc="right camera capture latency, ms"/>
@@ -52,7 +53,8 @@
     <param if="$(eval side_camera != '')" name="side_camera" type="bool" value="$(arg side_camera)"/>
     <param name="image_transport" type="str" value="$(arg image_transport)"/>
     <param if="$(eval data_root != '')" name="data_root" type="str" value="$(arg data_root)"/>
-    <param if="$(eval duration != '')" name="duration" type="double" value="$(arg duration)"/>
+    <param if="$(eval duration_s != '')" name="duration_s" type="double" value="$(arg duration_s)"/>
+    <param if="$(eval duration_s == '' and duration != '')" name="duration_s" type="double" value="$(arg duration)"/>
     <param if="$(eval latency_file != '')" name="latency_file" type="str" value="$(arg latency_file)"/>
     <param if="$(eval left_latency_ms != '')" name="left_latency_ms" type="double" value="$(arg left_latency_ms)"/>
     <param if="$(eval right_latency_ms != '')" name="right_latency_ms" type="double" value="$(arg right_latency_ms)"/>

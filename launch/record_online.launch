@@ -2,7 +2,7 @@
      written as a ready-to-use raw clip into <data_root>/online/<n>/. Every parameter and its
      default: config/recorder.yaml (shared with the offline logger) and config/online_recorder.yaml;
      an argument left empty keeps that value.
-     Example: roslaunch surgsync record_online.launch sim:=true duration:=10 -->
+     Example: roslaunch surgsync record_online.launch sim:=true duration_s:=10 -->
 <launch>
   <arg name="arms" default="" doc="recorded arms, e.g. 'PSM1 PSM2 ECM'"/>
   <arg name="camera_ns" default="" doc="stereo rig namespace (default /endoscope)"/>
@@ -15,7 +15,8 @@
   <arg name="data_root" default="" doc="clips go to DATA_ROOT/online/N/ (default ~/surgsync_data)"/>
   <arg name="write" default="" doc="false: match and publish on ~synced only, no clip (live use)"/>
   <arg name="publish_synced" default="" doc="publish every packet on ~synced (default true)"/>
-  <arg name="duration" default="" doc="s; stop after this long (0: until q, Ctrl-C or ~stop)"/>
+  <arg name="duration_s" default="" doc="s; stop after this long (0: until q, Ctrl-C or ~stop)"/>
+  <arg name="duration" default="" doc="deprecated name of duration_s (still accepted; duration_s wins)"/>
   <arg name="latency_file" default="" doc="camera latencies measured by latency_probe.py (JSON); empty: the *_latency_ms args"/>
   <arg name="left_latency_ms" default="" doc="left camera capture latency (header stamp - capture time), ms"/>
   <arg name="right_latency_ms" default="" doc="right camera capture latency, ms"/>
@@ -65,7 +66,8 @@
     <param if="$(eval data_root != '')" name="data_root" type="str" value="$(arg data_root)"/>
     <param if="$(eval write != '')" name="write" type="bool" value="$(arg write)"/>
     <param if="$(eval publish_synced != '')" name="publish_synced" type="bool" value="$(arg publish_synced)"/>
-    <param if="$(eval duration != '')" name="duration" type="double" value="$(arg duration)"/>
+    <param if="$(eval duration_s != '')" name="duration_s" type="double" value="$(arg duration_s)"/>
+    <param if="$(eval duration_s == '' and duration != '')" name="duration_s" type="double" value="$(arg duration)"/>
     <param if="$(eval latency_file != '')" name="latency_file" type="str" value="$(arg latency_file)"/>
     <param if="$(eval left_latency_ms != '')" name="left_latency_ms" type="double" value="$(arg left_latency_ms)"/>
     <param if="$(eval right_latency_ms != '')" name="right_latency_ms" type="double" value="$(arg right_latency_ms)"/>

@@ -18,6 +18,7 @@
 #include "surgsync/recorder/file_io.h"
 #include "surgsync/recorder/meta_data.h"
 #include "surgsync/recorder/time_units.h"
+#include "surgsync/stamp_json.h"
 
 namespace surgsync {
 namespace offline {
@@ -37,27 +38,11 @@ int64_t wallNowNs() {
 
 int64_t rosNowNs() { return recorder::rosTimeToNs(ros::Time::now()); }
 
-nlohmann::json stampJson(int64_t ns) {
-  const recorder::SecNsec split = recorder::splitNs(ns);
-  return {{"sec", split.sec}, {"nsec", split.nsec}};
-}
-
 // Rate from the span of stamps: (n - 1) intervals over last - first.
 double rateHz(uint64_t count, int64_t first_ns, int64_t last_ns) {
   if (count < 2 || last_ns <= first_ns) return 0.0;
   return static_cast<double>(count - 1) / recorder::nsToSec(last_ns - first_ns);
 }
-
-// "jaw/measured_js" -> "jaw_measured_js": the key of surgsync.clip.schema.KINEMATIC_TOPICS.
-std::string clipTopicOf(const StreamSpec& spec) {
-  if (spec.camera_row) return spec.camera_row->name;
-  if (!spec.arm_row) return spec.kind == SampleKind::kContact ? "contact" : "";
-  std::string key = spec.arm_row->topic_suffix;
-  std::replace(key.begin(), key.end(), '/', '_');
-  return key;
-}
-
-std::string kinFileOf(const StreamSpec& spec) { return "kin/" + spec.file_stem + ".bin"; }
 
 double cpuSeconds() {
   struct rusage usage;
@@ -69,48 +54,6 @@ bool makeDir(const std::string& path) { return ::mkdir(path.c_str(), 0755) == 0 
 
 }  // namespace
 
-nlohmann::json streamManifestEntry(const StreamSpec& spec, const std::string& codec) {
-  nlohmann::json entry = {{"id", spec.id},     {"topic", spec.topic},   {"kind", dvrk::messageKindName(spec.kind)},
-                          {"arm", spec.arm},   {"required", spec.required}, {"clip_topic", clipTopicOf(spec)}};
-  if (spec.kind == SampleKind::kImage) {
-    const std::string stem = spec.camera_row->raw_video_stem;
-    const std::optional<VideoCodecInfo> info = findVideoCodec(codec);
-    entry["file"] = stem + (info ? info->extension : std::string());
-    entry["timetable"] = "meta/" + stem + "_timetable.json";
-    entry["codec"] = codec;
-    entry["image_transport"] = recorder::imageTransportName(spec.image_transport);
-    entry["info_topic"] = spec.info_topic;
-  } else {
-    entry["file"] = kinFileOf(spec);
-  }
-  return entry;
-}
-
-nlohmann::json xmlRpcToJson(XmlRpc::XmlRpcValue& value) {
-  switch (value.getType()) {
-    case XmlRpc::XmlRpcValue::TypeBoolean:
-      return static_cast<bool>(value);
-    case XmlRpc::XmlRpcValue::TypeInt:
-      return static_cast<int>(value);
-    case XmlRpc::XmlRpcValue::TypeDouble:
-      return static_cast<double>(value);
-    case XmlRpc::XmlRpcValue::TypeString:
-      return static_cast<std::string>(value);
-    case XmlRpc::XmlRpcValue::TypeArray: {
-      nlohmann::json out = nlohmann::json::array();
-      for (int i = 0; i < value.size(); ++i) out.push_back(xmlRpcToJson(value[i]));
-      return out;
-    }
-    case XmlRpc::XmlRpcValue::TypeStruct: {
-      nlohmann::json out = nlohmann::json::object();
-      for (auto& member : value) out[member.first] = xmlRpcToJson(member.second);
-      return out;
-    }
-    default:
-      return nullptr;
-  }
-}
-
 RawLogger::RawLogger(ros::NodeHandle nh, ros::NodeHandle private_nh)
     : nh_(std::move(nh)), private_nh_(std::move(private_nh)) {}
 
@@ -120,39 +63,10 @@ RawLogger::~RawLogger() {
 
 bool RawLogger::configure() {
   std::string error;
-  if (!recorder::readRecorderConfig(private_nh_, &config_, &error)) {
+  recorder::ParamReader params(private_nh_);
+  if (!recorder::readRecorderConfig(params, &config_, &error) ||
+      !readRawLoggerOptions(params, &options_, &error)) {
     ROS_FATAL("%s", error.c_str());
-    return false;
-  }
-  private_nh_.param<std::string>("codec", options_.encoder.codec, options_.encoder.codec);
-  private_nh_.param("jpeg_quality", options_.encoder.jpeg_quality, options_.encoder.jpeg_quality);
-  private_nh_.param("queue_size", options_.queue_size, options_.queue_size);
-  private_nh_.param("flush_period_ms", options_.flush_period_ms, options_.flush_period_ms);
-  private_nh_.param("container_fps", options_.container_fps, options_.container_fps);
-  private_nh_.param("status_period", options_.status_period_s, options_.status_period_s);
-  if (!findVideoCodec(options_.encoder.codec)) {
-    ROS_FATAL("~codec '%s' is unknown: use one of %s", options_.encoder.codec.c_str(), videoCodecNames().c_str());
-    return false;
-  }
-  if (options_.encoder.jpeg_quality < 1 || options_.encoder.jpeg_quality > 100) {
-    ROS_FATAL("~jpeg_quality must be in 1..100, got %d", options_.encoder.jpeg_quality);
-    return false;
-  }
-  if (options_.queue_size < 1) {
-    ROS_FATAL("~queue_size must be at least 1 frame, got %d", options_.queue_size);
-    return false;
-  }
-  if (!(options_.flush_period_ms > 0.0 && options_.flush_period_ms <= 100.0)) {
-    ROS_FATAL("~flush_period_ms must be in (0, 100] (kinematic logs are flushed at least every 100 ms), got %g",
-              options_.flush_period_ms);
-    return false;
-  }
-  if (!(options_.container_fps > 0.0)) {
-    ROS_FATAL("~container_fps must be positive, got %g", options_.container_fps);
-    return false;
-  }
-  if (options_.status_period_s < 0.0) {
-    ROS_FATAL("~status_period must be >= 0 s (0: no status lines), got %g", options_.status_period_s);
     return false;
   }
   // The defaults that matter are written back, so `rosparam get` and meta/config.json show them.
@@ -179,6 +93,22 @@ bool RawLogger::start() {
   }
   streams_ = recorder::buildStreams(config_.streams);
   const int64_t flush_period_ns = recorder::msToNs(options_.flush_period_ms);
+  if (!openStreamFiles(flush_period_ns)) return false;
+  if (!config_.hand_eye_dir.empty() &&
+      recorder::copyFilesWithSuffix(config_.hand_eye_dir, raw_dir_ + "/hand_eye_calibration", ".json", &error) < 0) {
+    ROS_ERROR("hand-eye files not copied: %s", error.c_str());
+  }
+
+  subscribe(flush_period_ns);
+  last_status_wall_ns_ = wallNowNs();
+  ROS_INFO("raw logger: recording %zu streams into %s (codec %s)", streams_.size(), raw_dir_.c_str(),
+           options_.encoder.codec.c_str());
+  const std::string uncalibrated = recorder::uncalibratedWarning(config_.camera_latency);
+  if (!uncalibrated.empty()) ROS_WARN("raw logger: %s", uncalibrated.c_str());
+  return true;
+}
+
+bool RawLogger::openStreamFiles(int64_t flush_period_ns) {
   try {
     for (const StreamSpec& spec : streams_) {
       if (spec.kind == SampleKind::kImage) {
@@ -207,7 +137,7 @@ bool RawLogger::start() {
             });
       } else {
         kinematic_logs_[spec.index] = std::make_unique<KinematicStreamLog>(
-            raw_dir_ + "/" + kinFileOf(spec), spec.topic, spec.kind, flush_period_ns);  // never kImage here
+            raw_dir_ + "/" + kinematicLogFile(spec), spec.topic, spec.kind, flush_period_ns);  // never kImage here
       }
     }
     writeStartFiles();
@@ -215,11 +145,10 @@ bool RawLogger::start() {
     ROS_FATAL("cannot set up the raw log in %s: %s", raw_dir_.c_str(), exception.what());
     return false;
   }
-  if (!config_.hand_eye_dir.empty() &&
-      recorder::copyFilesWithSuffix(config_.hand_eye_dir, raw_dir_ + "/hand_eye_calibration", ".json", &error) < 0) {
-    ROS_ERROR("hand-eye files not copied: %s", error.c_str());
-  }
+  return true;
+}
 
+void RawLogger::subscribe(int64_t flush_period_ns) {
   recorder::SubscriberCallbacks callbacks;
   callbacks.on_kinematic = [this](const StreamSpec& spec, recorder::KinematicSample&& sample) {
     onKinematic(spec, std::move(sample));
@@ -241,12 +170,6 @@ bool RawLogger::start() {
   subscribers_ = std::make_unique<recorder::SubscriberSet>(nh_, streams_, callbacks,
                                                            static_cast<uint32_t>(options_.queue_size));
   subscribers_->start(config_.no_data_warning_s);
-  last_status_wall_ns_ = wallNowNs();
-  ROS_INFO("raw logger: recording %zu streams into %s (codec %s)", streams_.size(), raw_dir_.c_str(),
-           options_.encoder.codec.c_str());
-  const std::string uncalibrated = recorder::uncalibratedWarning(config_.camera_latency);
-  if (!uncalibrated.empty()) ROS_WARN("raw logger: %s", uncalibrated.c_str());
-  return true;
 }
 
 void RawLogger::onKinematic(const StreamSpec& spec, recorder::KinematicSample&& sample) {
@@ -443,7 +366,7 @@ nlohmann::json RawLogger::buildReport(const std::string& reason) const {
       const KinematicStreamStats stats = kinematic_logs_.at(spec.index)->stats();
       total_bytes += stats.bytes;
       topics[spec.id] = {{"topic", spec.topic},
-                         {"file", kinFileOf(spec)},
+                         {"file", kinematicLogFile(spec)},
                          {"samples", stats.samples},
                          {"bytes", stats.bytes},
                          {"rate_hz", rateHz(stats.samples, stats.first_stamp_ns, stats.last_stamp_ns)},

@@ -53,11 +53,6 @@ json twistJson(const TwistData& twist, NonFiniteCounter* nf) {
 
 }  // namespace
 
-json stampJson(int64_t stamp_ns) {
-  const recorder::SecNsec split = recorder::splitNs(stamp_ns);
-  return {{"sec", split.sec}, {"nsec", split.nsec}};
-}
-
 json kinematicJson(const std::string& arm, const std::vector<StreamSpec>& streams,
                    const Packet& packet, NonFiniteCounter* nf) {
   json arm_block = {{"measured_data", json::object()}, {"setpoint_data", json::object()}};

@@ -29,12 +29,12 @@ std::string validateOnlineConfig(const OnlineRecorderConfig& c) {
     return "~contact_max_age_ms must be > 0 and <= 2100";
   }
   if (c.arrival_wait_ms < 0.0) return "~arrival_wait_ms must be >= 0";
-  if (!(c.buffer_span_s > 0.0)) return "~buffer_span must be > 0 s";
+  if (!(c.buffer_span_s > 0.0)) return "~buffer_span_s must be > 0 s";
   if (!(c.max_stamp_lead_ms > 0.0)) return "~max_stamp_lead_ms must be > 0";
   // A reference may wait arrival_wait + tolerance; the samples around it must still be buffered.
   const double longest_wait_ms = c.arrival_wait_ms + std::max(c.tolerance_ms, c.side_tolerance_ms);
   if (c.buffer_span_s * 1000.0 <= longest_wait_ms) {
-    return "~buffer_span (" + std::to_string(c.buffer_span_s) +
+    return "~buffer_span_s (" + std::to_string(c.buffer_span_s) +
            " s) must exceed arrival_wait_ms + the largest tolerance (" +
            std::to_string(longest_wait_ms) + " ms)";
   }
@@ -67,34 +67,40 @@ std::string validateOnlineConfig(const OnlineRecorderConfig& c) {
   if (c.dataset.rfind("online", 0) != 0 || c.dataset.find('/') != std::string::npos) {
     return "~dataset '" + c.dataset + "' must be a folder name starting with 'online'";
   }
-  if (!(c.status_period_s > 0.0)) return "~status_period must be > 0 s";
+  // 0 turns the status lines off, as in the raw logger.
+  if (!(c.status_period_s >= 0.0)) return "~status_period_s must be >= 0 s (0: no status lines)";
   return "";
 }
 
-bool readOnlineConfig(const ros::NodeHandle& nh, OnlineRecorderConfig* config,
+bool readOnlineConfig(const ros::NodeHandle& private_nh, OnlineRecorderConfig* config,
                       std::string* error) {
+  recorder::ParamReader params(private_nh);
+  return readOnlineConfig(params, config, error);
+}
+
+bool readOnlineConfig(recorder::ParamReader& nh, OnlineRecorderConfig* config, std::string* error) {
   OnlineRecorderConfig c;
   if (!recorder::readRecorderConfig(nh, &c.common, error)) return false;
-  nh.param<double>("tolerance_ms", c.tolerance_ms, c.tolerance_ms);
-  nh.param<double>("side_tolerance_ms", c.side_tolerance_ms, c.side_tolerance_ms);
-  nh.param<double>("contact_max_age_ms", c.contact_max_age_ms, c.contact_max_age_ms);
-  nh.param<double>("arrival_wait_ms", c.arrival_wait_ms, c.arrival_wait_ms);
-  nh.param<double>("buffer_span", c.buffer_span_s, c.buffer_span_s);
-  nh.param<double>("max_stamp_lead_ms", c.max_stamp_lead_ms, c.max_stamp_lead_ms);
-  nh.param<int>("queue_size", c.queue_size, c.queue_size);
-  nh.param<int>("writer_threads", c.writer_threads, c.writer_threads);
-  nh.param<int>("png_compression", c.png_compression, c.png_compression);
-  nh.param<std::string>("png_encoder", c.png_encoder, c.png_encoder);
-  nh.param<int>("png_effort", c.png_effort, c.png_effort);
-  nh.param<bool>("adaptive_png_effort", c.adaptive_png_effort, c.adaptive_png_effort);
-  nh.param<int>("min_png_effort", c.min_png_effort, c.min_png_effort);
-  nh.param<std::string>("jpeg_decode", c.jpeg_decode, c.jpeg_decode);
-  nh.param<std::string>("dataset", c.dataset, c.dataset);
-  nh.param<bool>("write", c.write, c.write);
-  nh.param<bool>("publish_synced", c.publish_synced, c.publish_synced);
-  nh.param<int>("synced_queue_size", c.synced_queue_size, c.synced_queue_size);
-  nh.param<int>("realtime_priority", c.realtime_priority, c.realtime_priority);
-  nh.param<double>("status_period", c.status_period_s, c.status_period_s);
+  nh.param("tolerance_ms", &c.tolerance_ms);
+  nh.param("side_tolerance_ms", &c.side_tolerance_ms);
+  nh.param("contact_max_age_ms", &c.contact_max_age_ms);
+  nh.param("arrival_wait_ms", &c.arrival_wait_ms);
+  nh.param("buffer_span_s", &c.buffer_span_s, "buffer_span");
+  nh.param("max_stamp_lead_ms", &c.max_stamp_lead_ms);
+  nh.param("queue_size", &c.queue_size);
+  nh.param("writer_threads", &c.writer_threads);
+  nh.param("png_compression", &c.png_compression);
+  nh.param("png_encoder", &c.png_encoder);
+  nh.param("png_effort", &c.png_effort);
+  nh.param("adaptive_png_effort", &c.adaptive_png_effort);
+  nh.param("min_png_effort", &c.min_png_effort);
+  nh.param("jpeg_decode", &c.jpeg_decode);
+  nh.param("dataset", &c.dataset);
+  nh.param("write", &c.write);
+  nh.param("publish_synced", &c.publish_synced);
+  nh.param("synced_queue_size", &c.synced_queue_size);
+  nh.param("realtime_priority", &c.realtime_priority);
+  nh.param("status_period_s", &c.status_period_s, "status_period");
   *error = validateOnlineConfig(c);
   if (!error->empty()) return false;
   *config = c;

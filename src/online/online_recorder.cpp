@@ -409,6 +409,7 @@ std::string OnlineRecorder::failure() {
 }
 
 void OnlineRecorder::logStatus() {
+  if (config_.status_period_s <= 0.0) return;  // 0: no status lines (as the raw logger)
   const auto now = std::chrono::steady_clock::now();
   const double elapsed_s = std::chrono::duration<double>(now - last_status_).count();
   if (elapsed_s < config_.status_period_s) return;

@@ -7,6 +7,7 @@
 
 #include "surgsync/recorder/conversions.h"
 #include "surgsync/recorder/time_units.h"
+#include "surgsync/ros_time.h"
 
 namespace surgsync {
 namespace online {
@@ -20,23 +21,17 @@ using recorder::TwistData;
 
 namespace {
 
-ros::Time toRosTime(int64_t ns) {
-  ros::Time time;
-  time.fromNSec(static_cast<uint64_t>(ns));
-  return time;
-}
-
 void fillImage(const recorder::ImageFrame& frame, SyncedImage* out) {
   out->is_compressed = frame.isCompressed();
   if (frame.isCompressed()) {
-    out->compressed.header.stamp = toRosTime(frame.stamp_ns);
+    out->compressed.header.stamp = rosTimeFromNs(frame.stamp_ns);
     out->compressed.header.frame_id = frame.frame_id;
     out->compressed.format = "jpeg";
     out->compressed.data.assign(frame.jpeg_data, frame.jpeg_data + frame.jpeg_size);
     return;
   }
   sensor_msgs::Image& image = out->image;
-  image.header.stamp = toRosTime(frame.stamp_ns);
+  image.header.stamp = rosTimeFromNs(frame.stamp_ns);
   image.header.frame_id = frame.frame_id;
   image.height = static_cast<uint32_t>(frame.bgr.rows);
   image.width = static_cast<uint32_t>(frame.bgr.cols);
@@ -49,7 +44,7 @@ void fillImage(const recorder::ImageFrame& frame, SyncedImage* out) {
 }
 
 void fillJoints(const JointStateData& data, int64_t stamp_ns, sensor_msgs::JointState* out) {
-  out->header.stamp = toRosTime(stamp_ns);
+  out->header.stamp = rosTimeFromNs(stamp_ns);
   out->name = data.name;
   out->position = data.position;
   out->velocity = data.velocity;
@@ -57,7 +52,7 @@ void fillJoints(const JointStateData& data, int64_t stamp_ns, sensor_msgs::Joint
 }
 
 void fillPose(const PoseData& data, int64_t stamp_ns, geometry_msgs::PoseStamped* out) {
-  out->header.stamp = toRosTime(stamp_ns);
+  out->header.stamp = rosTimeFromNs(stamp_ns);
   out->pose.position.x = data.position[0];
   out->pose.position.y = data.position[1];
   out->pose.position.z = data.position[2];
@@ -68,7 +63,7 @@ void fillPose(const PoseData& data, int64_t stamp_ns, geometry_msgs::PoseStamped
 }
 
 void fillTwist(const TwistData& data, int64_t stamp_ns, geometry_msgs::TwistStamped* out) {
-  out->header.stamp = toRosTime(stamp_ns);
+  out->header.stamp = rosTimeFromNs(stamp_ns);
   out->twist.linear.x = data.linear[0];
   out->twist.linear.y = data.linear[1];
   out->twist.linear.z = data.linear[2];
@@ -103,7 +98,7 @@ void fillArmTopic(const StreamSpec& spec, const KinematicSample& sample, ArmSamp
 SyncedFramePtr toSyncedFrame(const Packet& packet, const std::vector<StreamSpec>& streams,
                              const std::vector<std::string>& arms) {
   auto frame = boost::make_shared<SyncedFrame>();
-  frame->header.stamp = toRosTime(packet.reference_ns);
+  frame->header.stamp = rosTimeFromNs(packet.reference_ns);
   frame->frame_index = packet.seq;
   frame->arms.resize(arms.size());
   for (size_t a = 0; a < arms.size(); ++a) {
@@ -126,7 +121,7 @@ SyncedFramePtr toSyncedFrame(const Packet& packet, const std::vector<StreamSpec>
     } else if (const auto* contact = std::get_if<recorder::ContactSample>(&*sample)) {
       ContactState state;
       state.arm = spec.arm;
-      state.stamp = toRosTime(contact->stamp_ns);
+      state.stamp = rosTimeFromNs(contact->stamp_ns);
       state.in_contact = contact->in_contact;
       frame->contacts.push_back(state);
     } else if (const auto* kin = std::get_if<KinematicSample>(&*sample)) {

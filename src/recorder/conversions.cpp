@@ -9,8 +9,6 @@
 namespace surgsync {
 namespace recorder {
 
-int64_t rosTimeToNs(const ros::Time& time) { return static_cast<int64_t>(time.toNSec()); }
-
 KinematicSample fromJointState(const sensor_msgs::JointState& msg, int64_t receive_ns) {
   KinematicSample out;
   out.stamp_ns = rosTimeToNs(msg.header.stamp);

@@ -35,10 +35,14 @@ std::string joined(const std::vector<std::string>& list) {
 }
 
 // A list parameter given either as a YAML list or as one "a b,c" string (roslaunch args).
-std::vector<std::string> readListParam(const ros::NodeHandle& nh, const std::string& name,
+std::vector<std::string> readListParam(ParamReader& params, const std::string& name,
                                        const std::vector<std::string>& fallback) {
+  XmlRpc::XmlRpcValue listed;
+  listed.setSize(static_cast<int>(fallback.size()));
+  for (size_t i = 0; i < fallback.size(); ++i) listed[static_cast<int>(i)] = fallback[i];
+  params.noteDefault(name, listed);
   XmlRpc::XmlRpcValue value;
-  if (!nh.getParam(name, value)) return fallback;
+  if (!params.get(name, &value)) return fallback;
   std::vector<std::string> out;
   if (value.getType() == XmlRpc::XmlRpcValue::TypeArray) {
     for (int i = 0; i < value.size(); ++i) {
@@ -55,20 +59,22 @@ std::vector<std::string> readListParam(const ros::NodeHandle& nh, const std::str
 }
 
 // A text parameter; an integer is accepted too (roslaunch turns value="7" into an int).
-std::string readTextParam(const ros::NodeHandle& nh, const std::string& name,
+std::string readTextParam(ParamReader& params, const std::string& name,
                           const std::string& fallback) {
+  params.noteDefault(name, XmlRpc::XmlRpcValue(fallback));
   XmlRpc::XmlRpcValue value;
-  if (!nh.getParam(name, value)) return fallback;
+  if (!params.get(name, &value)) return fallback;
   if (value.getType() == XmlRpc::XmlRpcValue::TypeString) return static_cast<std::string>(value);
   if (value.getType() == XmlRpc::XmlRpcValue::TypeInt) return std::to_string(static_cast<int>(value));
   return fallback;
 }
 
 // `tools` as a dict {PSM1: name} or a string "PSM1:name PSM2:name".
-std::map<std::string, std::string> readToolsParam(const ros::NodeHandle& nh, std::string* error) {
+std::map<std::string, std::string> readToolsParam(ParamReader& params, std::string* error) {
   std::map<std::string, std::string> tools;
+  params.noteDefault("tools", XmlRpc::XmlRpcValue(std::string()));  // no tools
   XmlRpc::XmlRpcValue value;
-  if (!nh.getParam("tools", value)) return tools;
+  if (!params.get("tools", &value)) return tools;
   if (value.getType() == XmlRpc::XmlRpcValue::TypeStruct) {
     for (auto it = value.begin(); it != value.end(); ++it) {
       if (it->second.getType() == XmlRpc::XmlRpcValue::TypeString) {
@@ -141,8 +147,8 @@ std::string validateRecorderConfig(const RecorderConfig& config) {
   if (!isWritableOrCreatable(config.data_root, &reason)) {
     return "~data_root '" + config.data_root + "' cannot be written: " + reason;
   }
-  if (config.duration_s < 0.0) return "~duration must be >= 0 s (0: record until stopped)";
-  if (config.no_data_warning_s <= 0.0) return "~no_data_warning must be > 0 s";
+  if (config.duration_s < 0.0) return "~duration_s must be >= 0 s (0: record until stopped)";
+  if (config.no_data_warning_s <= 0.0) return "~no_data_warning_s must be > 0 s";
   const MetaData& m = config.meta;
   if (!m.skill_level.empty() && !contains(kSkillLevels, m.skill_level)) {
     return "~skill_level '" + m.skill_level + "' is not one of " + joined(kSkillLevels);
@@ -176,21 +182,26 @@ std::string validateRecorderConfig(const RecorderConfig& config) {
   return "";
 }
 
-bool readRecorderConfig(const ros::NodeHandle& nh, RecorderConfig* config, std::string* error) {
+bool readRecorderConfig(const ros::NodeHandle& private_nh, RecorderConfig* config, std::string* error) {
+  ParamReader params(private_nh);
+  return readRecorderConfig(params, config, error);
+}
+
+bool readRecorderConfig(ParamReader& nh, RecorderConfig* config, std::string* error) {
   RecorderConfig c;
   StreamSelection& s = c.streams;
   s.arms = readListParam(nh, "arms", s.arms);
-  nh.param<std::string>("camera_ns", s.camera_ns, s.camera_ns);
-  nh.param<bool>("mono", s.mono, s.mono);
-  nh.param<bool>("side_camera", s.side_camera, s.side_camera);
-  nh.param<std::string>("side_ns", s.side_ns, s.side_ns);
+  nh.param("camera_ns", &s.camera_ns);
+  nh.param("mono", &s.mono);
+  nh.param("side_camera", &s.side_camera);
+  nh.param("side_ns", &s.side_ns);
   // Default: every recorded PSM has a contact sensor publishing /<PSM>/contact.
   std::vector<std::string> default_contact;
   for (const std::string& arm : s.arms) {
     if (isPsm(arm)) default_contact.push_back(arm);
   }
   bool contact = true;
-  nh.param<bool>("contact", contact, contact);
+  nh.param("contact", &contact);
   if (contact) {
     s.contact_arms = readListParam(nh, "contact_arms", {});
     if (s.contact_arms.empty()) s.contact_arms = default_contact;
@@ -198,7 +209,7 @@ bool readRecorderConfig(const ros::NodeHandle& nh, RecorderConfig* config, std::
   // One transport for every camera; the side camera may differ (e.g. an MJPEG grabber endoscope
   // beside a raw USB side camera): "" keeps image_transport's.
   std::string transport = imageTransportName(s.image_transport);
-  nh.param<std::string>("image_transport", transport, transport);
+  nh.param("image_transport", &transport);
   if (!parseImageTransport(transport, &s.image_transport)) {
     *error = "~image_transport '" + transport + "' is unknown: use raw (sensor_msgs/Image on "
              "<camera>/image_raw) or compressed (JPEG sensor_msgs/CompressedImage on "
@@ -206,39 +217,43 @@ bool readRecorderConfig(const ros::NodeHandle& nh, RecorderConfig* config, std::
     return false;
   }
   std::string side_transport;
-  nh.param<std::string>("side_image_transport", side_transport, side_transport);
+  nh.param("side_image_transport", &side_transport);
   s.side_image_transport = s.image_transport;
   if (!side_transport.empty() && !parseImageTransport(side_transport, &s.side_image_transport)) {
     *error = "~side_image_transport '" + side_transport + "' is unknown: use raw, compressed or "
              "\"\" (as ~image_transport)";
     return false;
   }
-  nh.param<std::string>("data_root", c.data_root, c.data_root);
+  nh.param("data_root", &c.data_root);
   c.data_root = expandHome(c.data_root);
   c.meta.user_id = readTextParam(nh, "user_id", c.meta.user_id);
-  nh.param<std::string>("skill_level", c.meta.skill_level, c.meta.skill_level);
-  nh.param<std::string>("case_type", c.meta.case_type, c.meta.case_type);
-  nh.param<std::string>("task", c.meta.task, c.meta.task);
+  nh.param("skill_level", &c.meta.skill_level);
+  nh.param("case_type", &c.meta.case_type);
+  nh.param("task", &c.meta.task);
   std::string tools_error;
   c.meta.tools = readToolsParam(nh, &tools_error);
   if (!tools_error.empty()) {
     *error = tools_error;
     return false;
   }
-  nh.param<std::string>("calibration_dir", c.calibration_dir, c.calibration_dir);
+  nh.param("calibration_dir", &c.calibration_dir);
   c.calibration_dir = expandHome(c.calibration_dir);
-  nh.param<std::string>("hand_eye_dir", c.hand_eye_dir, c.hand_eye_dir);
+  nh.param("hand_eye_dir", &c.hand_eye_dir);
   c.hand_eye_dir = expandHome(c.hand_eye_dir);
-  nh.param<double>("duration", c.duration_s, c.duration_s);
-  nh.param<double>("no_data_warning", c.no_data_warning_s, c.no_data_warning_s);
-  nh.param<std::string>("latency_file", c.latency_file, c.latency_file);
+  nh.param("duration_s", &c.duration_s, "duration");
+  nh.param("no_data_warning_s", &c.no_data_warning_s, "no_data_warning");
+  nh.param("latency_file", &c.latency_file);
   c.latency_file = expandHome(c.latency_file);
+  // Every camera's is read (and listed in the reader's defaults); only the recorded ones are used.
+  std::map<std::string, double> all_latencies;
+  for (const CameraRow& row : cameraTable()) {
+    double latency_ms = 0.0;
+    nh.param(std::string(row.name) + "_latency_ms", &latency_ms);
+    all_latencies[row.name] = latency_ms;
+  }
   std::map<std::string, double> latency_params;
   for (const StreamSpec& spec : buildStreams(c.streams)) {
-    if (!spec.camera_row) continue;
-    double latency_ms = 0.0;
-    nh.param<double>(spec.id + "_latency_ms", latency_ms, latency_ms);
-    latency_params[spec.id] = latency_ms;
+    if (spec.camera_row) latency_params[spec.id] = all_latencies[spec.id];
   }
   if (!resolveCameraLatencies(latency_params, c.latency_file, &c.camera_latency, error)) return false;
   *error = validateRecorderConfig(c);

@@ -18,6 +18,12 @@ int runRecording(Recording& recording, StopControl& stop) {
   return recording.finish(stop.reason()) ? 0 : 1;
 }
 
+bool readNodeletExitWhenDone(ParamReader& params) {
+  bool exit_when_done = true;
+  params.param("nodelet_exit_when_done", &exit_when_done);
+  return exit_when_done;
+}
+
 int runRecordingNode(Recording& recording, ros::NodeHandle private_nh) {
   StopControl stop(private_nh, ProcessControls::kOwn);
   ros::AsyncSpinner spinner(2);
@@ -29,7 +35,8 @@ int runRecordingNode(Recording& recording, ros::NodeHandle private_nh) {
 
 RecordingThread::RecordingThread(Recording& recording, ros::NodeHandle private_nh)
     : stop_(private_nh, ProcessControls::kNone) {
-  private_nh.param("nodelet_exit_when_done", exit_when_done_, exit_when_done_);
+  ParamReader params(private_nh);
+  exit_when_done_ = readNodeletExitWhenDone(params);
   thread_ = std::thread([this, &recording, name = private_nh.getNamespace()] {
     if (runRecording(recording, stop_) != 0) {
       ROS_ERROR("%s: the recording ended without a finalized output (see above)", name.c_str());

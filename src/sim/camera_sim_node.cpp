@@ -8,7 +8,7 @@
 
 #include "surgsync/sim/camera_model.h"
 #include "surgsync/sim/param_helpers.h"
-#include "surgsync/sim/ros_time.h"
+#include "surgsync/ros_time.h"
 #include "surgsync/sim/sim_clock.h"
 #include "surgsync/sim/time_code.h"
 
@@ -151,7 +151,7 @@ bool CameraSimNode::addStream(const std::string& stream_name, const std::string&
   // Anchor captures on a whole second so that frame times are reproducible round numbers.
   const int64_t anchor_ns = (now_ns / 1'000'000'000 + 1) * 1'000'000'000;
   stream->schedule = std::make_unique<FrameSchedule>(
-      anchor_ns, stream->rate_hz, millisecondsToNs(latency_ms), millisecondsToNs(jitter_ms),
+      anchor_ns, stream->rate_hz, msToNs(latency_ms), msToNs(jitter_ms),
       seed_ + streams_.size());
   // Replay: loop frame 0 is the frame captured now (a past time by the first publication).
   stream->replay_base_k = stream->schedule->firstFrameAtOrAfter(now_ns);
@@ -226,7 +226,7 @@ void CameraSimNode::prepareReplay(const CameraStream& stream, CameraView& view) 
 void CameraSimNode::cameraLoop(const CameraStream& stream, CameraView& view, int jitter_stream) {
   if (compressed_ && replay_frames_ > 0) prepareReplay(stream, view);
   const FrameSchedule& schedule = *stream.schedule;
-  const int64_t frame_period_ns = secondsToNs(1.0 / stream.rate_hz);
+  const int64_t frame_period_ns = secToNs(1.0 / stream.rate_hz);
   int64_t k = schedule.firstFrameAtOrAfter(nowNs() + frame_period_ns);
   while (running_ && ros::ok()) {
     renderAndPublish(stream, view, k, jitter_stream);

@@ -9,7 +9,7 @@
 
 #include "surgsync/sim/camera_model.h"
 #include "surgsync/sim/param_helpers.h"
-#include "surgsync/sim/ros_time.h"
+#include "surgsync/ros_time.h"
 #include "surgsync/sim/sim_clock.h"
 
 namespace surgsync {
@@ -60,31 +60,14 @@ bool DvrkSimNode::configure() {
     return false;
   }
   publish_transform_ = cp_type == "TransformStamped";
-  setpoint_lead_ns_ = millisecondsToNs(readParam<double>(private_nh_, "setpoint_lead_ms", 5.0));
+  setpoint_lead_ns_ = msToNs(readParam<double>(private_nh_, "setpoint_lead_ms", 5.0));
   contact_fill_stamp_ = readParam<bool>(private_nh_, "contact_fill_stamp", false);
   rate_log_period_s_ = readParam<double>(private_nh_, "rate_log_period_s", 5.0);
   const double tissue_depth_m = readParam<double>(private_nh_, "tissue_depth_m", 0.104);
   const std::string hand_eye_dir = resolveUrl(
       readParam<std::string>(private_nh_, "hand_eye_dir", "package://surgsync/config/hand_eye"));
 
-  faults_.jitter_ns = millisecondsToNs(readParam<double>(private_nh_, "jitter_ms", 0.0));
-  faults_.burst_period_ns = secondsToNs(readParam<double>(private_nh_, "burst_period_s", 0.0));
-  faults_.burst_samples = readParam<int>(private_nh_, "burst_samples", 20);
-  faults_.pause_start_ns = secondsToNs(readParam<double>(private_nh_, "pause_start_s", 0.0));
-  faults_.pause_duration_ns = secondsToNs(readParam<double>(private_nh_, "pause_duration_s", 0.0));
-  faults_.zero_stamp_period_ns =
-      secondsToNs(readParam<double>(private_nh_, "zero_stamp_period_s", 0.0));
-  if (faults_.jitter_ns < 0 || faults_.burst_period_ns < 0 || faults_.burst_samples < 0 ||
-      faults_.pause_duration_ns < 0 || faults_.zero_stamp_period_ns < 0) {
-    ROS_FATAL("fault parameters (jitter_ms, burst_*, pause_*, zero_stamp_period_s) must be >= 0");
-    return false;
-  }
-  if (!parseOptionalArm(readParam<std::string>(private_nh_, "pause_arm", ""), "pause_arm",
-                        &faults_.pause_arm) ||
-      !parseOptionalArm(readParam<std::string>(private_nh_, "zero_stamp_arm", ""),
-                        "zero_stamp_arm", &faults_.zero_stamp_arm)) {
-    return false;
-  }
+  if (!configureFaults()) return false;
   const std::optional<std::vector<Arm>> arm_list =
       parseArmList(readParam<std::string>(private_nh_, "arms", "PSM1 PSM2 ECM"), "arms");
   if (!arm_list) return false;
@@ -126,6 +109,28 @@ bool DvrkSimNode::configure() {
   }
   ROS_INFO("dvrk_sim: %zu arms, %zu topics at %.1f Hz, seed %llu, cp as %s", arms_.size(),
            log_topics.size(), rate_hz_, static_cast<unsigned long long>(seed_), cp_type.c_str());
+  return true;
+}
+
+bool DvrkSimNode::configureFaults() {
+  faults_.jitter_ns = msToNs(readParam<double>(private_nh_, "jitter_ms", 0.0));
+  faults_.burst_period_ns = secToNs(readParam<double>(private_nh_, "burst_period_s", 0.0));
+  faults_.burst_samples = readParam<int>(private_nh_, "burst_samples", 20);
+  faults_.pause_start_ns = secToNs(readParam<double>(private_nh_, "pause_start_s", 0.0));
+  faults_.pause_duration_ns = secToNs(readParam<double>(private_nh_, "pause_duration_s", 0.0));
+  faults_.zero_stamp_period_ns =
+      secToNs(readParam<double>(private_nh_, "zero_stamp_period_s", 0.0));
+  if (faults_.jitter_ns < 0 || faults_.burst_period_ns < 0 || faults_.burst_samples < 0 ||
+      faults_.pause_duration_ns < 0 || faults_.zero_stamp_period_ns < 0) {
+    ROS_FATAL("fault parameters (jitter_ms, burst_*, pause_*, zero_stamp_period_s) must be >= 0");
+    return false;
+  }
+  if (!parseOptionalArm(readParam<std::string>(private_nh_, "pause_arm", ""), "pause_arm",
+                        &faults_.pause_arm) ||
+      !parseOptionalArm(readParam<std::string>(private_nh_, "zero_stamp_arm", ""),
+                        "zero_stamp_arm", &faults_.zero_stamp_arm)) {
+    return false;
+  }
   return true;
 }
 
@@ -255,7 +260,7 @@ void DvrkSimNode::publishSample(SimulatedArm& arm, int64_t k, int64_t sample_ns)
 }
 
 void DvrkSimNode::logRate(int64_t now_ns, int64_t k) {
-  const double elapsed_s = nsToSeconds(now_ns - last_log_ns_);
+  const double elapsed_s = nsToSec(now_ns - last_log_ns_);
   if (elapsed_s < rate_log_period_s_) return;
   ROS_INFO("dvrk_sim: %.1f samples/s per arm (target %.1f), worst lag %.1f ms",
            (k - last_log_k_) / elapsed_s, rate_hz_, max_lag_ns_ * 1e-6);
@@ -266,7 +271,7 @@ void DvrkSimNode::logRate(int64_t now_ns, int64_t k) {
 }
 
 void DvrkSimNode::run() {
-  const int64_t period_ns = secondsToNs(1.0 / rate_hz_);
+  const int64_t period_ns = secToNs(1.0 / rate_hz_);
   // Start on a whole period of the system clock so that stamps are round numbers.
   const int64_t start_ns = (nowNs() / period_ns + 1) * period_ns;
   schedule_.emplace(start_ns, period_ns, faults_, seed_);

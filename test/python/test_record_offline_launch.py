@@ -38,13 +38,19 @@ def test_defaults_come_from_the_yaml_files():
 
 def test_every_argument_sets_its_parameter():
     params = _params("arms:=PSM1 ECM", "camera_ns:=/rig", "mono:=true", "side_camera:=true", "data_root:=/data",
-                     "duration:=7", "user_id:=4", "skill_level:=Expert", "case_type:=Ex-vivo", "task:=suturing",
+                     "duration_s:=7", "user_id:=4", "skill_level:=Expert", "case_type:=Ex-vivo", "task:=suturing",
                      "codec:=ffv1")
     expected = {"arms": "PSM1 ECM", "camera_ns": "/rig", "mono": True, "side_camera": True, "data_root": "/data",
-                "duration": 7.0, "user_id": "4", "skill_level": "Expert", "case_type": "Ex-vivo",
+                "duration_s": 7.0, "user_id": "4", "skill_level": "Expert", "case_type": "Ex-vivo",
                 "task": "suturing", "codec": "ffv1"}
     for name, value in expected.items():
         assert params[f"/raw_logger/{name}"] == value, name
+
+
+def test_the_old_duration_argument_still_sets_duration_s():
+    assert _params("duration:=7")["/raw_logger/duration_s"] == 7.0
+    assert _params("duration:=7", "duration_s:=3")["/raw_logger/duration_s"] == 3.0
+    assert "/raw_logger/duration" not in _params("duration:=7")
 
 
 def test_image_transport_reaches_the_logger_and_the_simulator():

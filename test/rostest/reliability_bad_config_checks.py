@@ -22,7 +22,9 @@ CASES = {
     "unknown_arm": (RECORDERS, ["_arms:=PSM1 PSM7"], "unknown arm 'PSM7'"),
     "duplicate_arm": (RECORDERS, ["_arms:=PSM1 PSM1"], "PSM1"),
     "contact_arm_not_recorded": (RECORDERS, ["_arms:=PSM1 ECM", "_contact_arms:=PSM2"], "PSM2"),
-    "negative_duration": (RECORDERS, ["_duration:=-1"], "~duration must be >= 0"),
+    "negative_duration": (RECORDERS, ["_duration_s:=-1"], "~duration_s must be >= 0"),
+    # the name before the rename still works (deprecated, warned)
+    "negative_duration_old_name": (RECORDERS, ["_duration:=-1"], "~duration_s must be >= 0"),
     "calibration_dir_without_files": (RECORDERS, ["_calibration_dir:={empty_dir}"], "has no left.yaml"),
     "missing_hand_eye_dir": (RECORDERS, ["_hand_eye_dir:={empty_dir}/nowhere"], "~hand_eye_dir"),
     "bad_case_type": (RECORDERS, ["_case_type:=Surgery"], "~case_type 'Surgery'"),
@@ -69,7 +71,7 @@ class BadConfiguration(unittest.TestCase):
         args = [arg.format(**fill) for arg in args]
         data_root_args = [] if any(a.startswith("_data_root:=") for a in args) else [f"_data_root:={self.data_root}"]
         # One node name per case: private parameters of one case stay on the master.
-        command = [executable(recorder), *data_root_args, *args, "_duration:=3" if "_duration" not in str(args) else "",
+        command = [executable(recorder), *data_root_args, *args, "_duration_s:=3" if "_duration" not in str(args) else "",
                    f"__name:={recorder}_{case}"]
         result = subprocess.run([c for c in command if c], capture_output=True, text=True, timeout=60)
         return result.returncode, result.stdout + result.stderr

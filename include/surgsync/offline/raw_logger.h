@@ -31,6 +31,13 @@ struct RawLoggerOptions {
   double status_period_s = 5.0;  // a status line this often while recording (0: never)
 };
 
+// Reads the raw logger's own parameters (config/raw_logger.yaml; *options holds the defaults on
+// entry) and validates them; false with a one-line reason naming the parameter.
+bool readRawLoggerOptions(recorder::ParamReader& params, RawLoggerOptions* options, std::string* error);
+
+// A kinematic stream's log inside the raw log: "kin/<file stem>.bin".
+std::string kinematicLogFile(const recorder::StreamSpec& spec);
+
 // One stream's entry of meta/streams.json (without the camera latency, which comes from the
 // config): also printed by the stream_table tool, so bag_to_raw.py writes the logger's manifest.
 nlohmann::json streamManifestEntry(const recorder::StreamSpec& spec, const std::string& codec);
@@ -65,6 +72,10 @@ class RawLogger : public recorder::Recording {
 
  private:
   struct CameraStream;
+  // start()'s parts: one video pipeline or kinematic log per stream (and the start files), then
+  // the subscriptions and the flush timer.
+  bool openStreamFiles(int64_t flush_period_ns);
+  void subscribe(int64_t flush_period_ns);
   void onKinematic(const recorder::StreamSpec& spec, recorder::KinematicSample&& sample);
   void onContact(const recorder::StreamSpec& spec, recorder::ContactSample&& sample);
   void onImage(const recorder::StreamSpec& spec, recorder::ImageFrame&& frame);

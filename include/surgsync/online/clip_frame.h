@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "surgsync/online/packet.h"
+#include "surgsync/stamp_json.h"
 #include "surgsync/recorder/recorder_config.h"
 #include "surgsync/recorder/stream_table.h"
 
@@ -19,8 +20,8 @@ struct NonFiniteCounter {
   uint64_t count = 0;
 };
 
-// {"sec": s, "nsec": ns}
-nlohmann::json stampJson(int64_t stamp_ns);
+// {"sec": s, "nsec": ns}: the one stamp JSON form (surgsync/stamp_json.h).
+using surgsync::stampJson;
 
 // kinematic/<ARM>/<i>.json: [{"arm": {...}, "jaw": {...}, "measured_frequency": Hz}]
 nlohmann::json kinematicJson(const std::string& arm, const std::vector<recorder::StreamSpec>& streams,

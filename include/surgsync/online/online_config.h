@@ -32,7 +32,7 @@ struct OnlineRecorderConfig {
   bool publish_synced = true;          // publish every admitted packet on ~synced (SyncedFrame)
   int synced_queue_size = 4;           // packets waiting for the ~synced publisher thread
   int realtime_priority = 10;          // SCHED_FIFO priority of the matching and ~synced threads (0: normal)
-  double status_period_s = 1.0;        // live status line on the console
+  double status_period_s = 1.0;        // live status line on the console (0: none)
 };
 
 // Empty when valid, else one line naming the parameter and the fix (after the shared checks).
@@ -41,6 +41,7 @@ std::string validateOnlineConfig(const OnlineRecorderConfig& config);
 // Reads every parameter (shared ones through readRecorderConfig) from `private_nh`.
 bool readOnlineConfig(const ros::NodeHandle& private_nh, OnlineRecorderConfig* config,
                       std::string* error);
+bool readOnlineConfig(recorder::ParamReader& params, OnlineRecorderConfig* config, std::string* error);
 
 }  // namespace online
 }  // namespace surgsync

@@ -14,13 +14,15 @@
 #include <sensor_msgs/JointState.h>
 #include <sensor_msgs/Joy.h>
 
+#include "surgsync/ros_time.h"
+
 #include "surgsync/recorder/jpeg.h"  // decodeToBgr(), readJpegSize()
 #include "surgsync/recorder/samples.h"
 
 namespace surgsync {
 namespace recorder {
 
-int64_t rosTimeToNs(const ros::Time& time);
+using surgsync::rosTimeToNs;  // the one ros::Time conversion (surgsync/ros_time.h)
 
 KinematicSample fromJointState(const sensor_msgs::JointState& msg, int64_t receive_ns);
 KinematicSample fromPoseStamped(const geometry_msgs::PoseStamped& msg, int64_t receive_ns);

@@ -11,6 +11,7 @@
 #include <ros/node_handle.h>
 
 #include "surgsync/recorder/camera_latency.h"
+#include "surgsync/recorder/param_reader.h"
 #include "surgsync/recorder/stream_table.h"
 
 namespace surgsync {
@@ -52,6 +53,8 @@ std::string validateRecorderConfig(const RecorderConfig& config);
 // (expands "~", splits list strings) and validates. On failure returns false with the reason.
 bool readRecorderConfig(const ros::NodeHandle& private_nh, RecorderConfig* config,
                         std::string* error);
+// The same from any parameter source (ParamReader; tests read config/recorder.yaml through it).
+bool readRecorderConfig(ParamReader& params, RecorderConfig* config, std::string* error);
 
 // "a b,c" -> {"a", "b", "c"}: the dVRK interface's one list splitting (dvrk/interface.h).
 using dvrk::splitList;

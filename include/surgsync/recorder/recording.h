@@ -12,6 +12,7 @@
 
 #include <ros/ros.h>
 
+#include "surgsync/recorder/param_reader.h"
 #include "surgsync/recorder/stop_control.h"
 
 namespace surgsync {
@@ -43,6 +44,9 @@ int runRecording(Recording& recording, StopControl& stop);
 // A recorder's process: its own signals and `q` key, 2 spinner threads (image conversion and the
 // 1 kHz kinematics side by side), runRecording. Call after a successful configure().
 int runRecordingNode(Recording& recording, ros::NodeHandle private_nh);
+
+// ~nodelet_exit_when_done (nodelets only; default true): see RecordingThread.
+bool readNodeletExitWhenDone(ParamReader& params);
 
 // A recording inside another process (nodelet): runRecording on its own thread, `~stop` and
 // `~duration` as for the node, no signal handlers. Destroying it stops and finalizes the recording

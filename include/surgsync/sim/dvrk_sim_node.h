@@ -41,6 +41,8 @@ class DvrkSimNode {
     int64_t published_samples = 0;
   };
 
+  // The fault injection parameters (jitter_ms, burst_*, pause_*, zero_stamp_*) into faults_.
+  bool configureFaults();
   // Advertises the arm's topics of the dVRK interface table and names them in *log_topics.
   void advertiseArm(SimulatedArm& arm, std::vector<std::string>* log_topics);
   ros::Publisher advertiseKind(dvrk::MessageKind kind, const std::string& name);

@@ -3,14 +3,13 @@
 #pragma once
 #include <cstdint>
 
+#include "surgsync/time_units.h"  // secToNs, msToNs, nsToSec: the one set of unit conversions
+
 namespace surgsync {
 namespace sim {
 
 int64_t nowNs();
 void sleepUntilNs(int64_t t_ns);
-constexpr int64_t secondsToNs(double seconds) { return static_cast<int64_t>(seconds * 1e9 + (seconds >= 0 ? 0.5 : -0.5)); }
-constexpr int64_t millisecondsToNs(double ms) { return secondsToNs(ms * 1e-3); }
-constexpr double nsToSeconds(int64_t t_ns) { return static_cast<double>(t_ns) * 1e-9; }
 
 }  // namespace sim
 }  // namespace surgsync

@@ -15,8 +15,8 @@ import pathlib
 from typing import Any, Dict, List, Optional, Union
 
 from . import schema
-from .errors import ClipError, ClipFormatError
-from .io import read_json
+from .errors import ClipError, ClipFormatError  # noqa: F401  (ClipError: what read() raises)
+from .io import read_clip_json
 
 
 class AnnotationKind(enum.Enum):
@@ -120,14 +120,7 @@ def read(clip, kind: AnnotationKind, index: int) -> Annotation:
     both naming the file.
     """
     path = kind.path(clip, index)
-    try:
-        record = read_json(path)
-    except FileNotFoundError as err:
-        raise ClipError(f"{path} is missing") from err
-    except ValueError as err:  # UnicodeDecodeError included
-        raise ClipFormatError(f"{path} is not valid JSON: {err}") from err
-    except OSError as err:
-        raise ClipError(f"cannot read {path}: {err}") from err
+    record = read_clip_json(path)
     try:
         return parse(kind, record)
     except ClipFormatError as err:

@@ -6,6 +6,8 @@ import os
 import pathlib
 from typing import Any
 
+from .errors import ClipError, ClipFormatError
+
 
 def atomic_write_bytes(path, data: bytes, fsync: bool = True) -> None:
     path = pathlib.Path(path)
@@ -37,3 +39,16 @@ def yaml_error_text(err: Exception) -> str:
 def read_json(path) -> Any:
     with open(path, "rb") as handle:
         return json.load(handle)
+
+
+def read_clip_json(path) -> Any:
+    """read_json for readers: a missing or unreadable file raises ClipError, bad JSON ClipFormatError,
+    each naming the file."""
+    try:
+        return read_json(path)
+    except FileNotFoundError as err:
+        raise ClipError(f"{path} is missing") from err
+    except ValueError as err:  # UnicodeDecodeError included
+        raise ClipFormatError(f"{path} is not valid JSON: {err}") from err
+    except OSError as err:
+        raise ClipError(f"cannot read {path}: {err}") from err

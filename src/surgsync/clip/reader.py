@@ -11,8 +11,8 @@ import numpy as np
 from . import annotations, schema
 from .annotations import AnnotationKind
 from .calibration import CameraCalibration, read_camera_yaml
-from .errors import ClipError, ClipFormatError
-from .io import read_json
+from .errors import ClipError
+from .io import read_clip_json
 
 
 def frame_indices(folder: pathlib.Path) -> List[int]:
@@ -48,15 +48,7 @@ class RawClip:
         return (self.path / schema.IN_PROGRESS_MARKER).exists()
 
     def _json(self, relative: str) -> Any:
-        path = self.path / relative
-        try:
-            return read_json(path)
-        except FileNotFoundError as err:
-            raise ClipError(f"{path} is missing") from err
-        except ValueError as err:  # UnicodeDecodeError included
-            raise ClipFormatError(f"{path} is not valid JSON: {err}") from err
-        except OSError as err:
-            raise ClipError(f"cannot read {path}: {err}") from err
+        return read_clip_json(self.path / relative)
 
     def streams(self) -> List[str]:
         """Camera streams present: left, right, side (side1 offline)."""

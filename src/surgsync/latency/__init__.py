@@ -6,6 +6,8 @@
 - ``estimate``: per-camera statistics and the latency file the recorders read;
 - ``probe``: one measurement session (frames in, per-camera results or one-line errors out);
 - ``display``: the full-screen PyQt5 window (imported on its own: it needs PyQt5).
+- ``summary``: the one latency summary every report writes (count, mean_ms, ... max_ms), and
+  ``plots``: sync_report's Table III series, Fig. 5 histogram and PNGs (both imported on their own).
 No ROS import here: the node nodes/latency_probe.py feeds these from its subscribers.
 """
 from .estimate import (CameraLatency, LatencyFileError, default_latency_path, read_latency_file,

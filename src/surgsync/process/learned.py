@@ -84,7 +84,8 @@ class RaftBackend:
         try:
             from torchvision.models.optical_flow import raft_large, raft_small
         except ImportError as err:  # torchvision older than 0.12 has no RAFT
-            raise BackendUnavailableError(f"flow backend 'raft' needs torchvision with RAFT (0.12 or newer): {err}") from err
+            raise BackendUnavailableError("flow backend 'raft' needs torchvision with RAFT (0.12 or newer): "
+                                          f"{err}") from err
         if params["model"] not in RAFT_MODELS:
             raise ConfigError(f"flow.raft.model must be small or large, got {params['model']!r}")
         what = f"flow backend 'raft' (RAFT-{params['model']}, flow.raft.weights)"
@@ -125,7 +126,8 @@ def _foundation_stereo_class(checkout: pathlib.Path):
     module_name, class_name = FOUNDATION_STEREO_ENTRY
     if not (checkout / "core" / "foundation_stereo.py").is_file():
         raise BackendUnavailableError(f"depth.foundation_stereo.checkout {checkout} is not a FoundationStereo "
-                                      "checkout (no core/foundation_stereo.py); clone github.com/NVlabs/FoundationStereo")
+                                      "checkout (no core/foundation_stereo.py); clone "
+                                      "github.com/NVlabs/FoundationStereo")
     loaded = sys.modules.get("core")
     if loaded is not None and checkout not in pathlib.Path(getattr(loaded, "__file__", "/") or "/").resolve().parents:
         for name in [n for n in sys.modules if n == "core" or n.startswith("core.")]:

@@ -290,6 +290,15 @@ def _matrix4(value: Any, key: str) -> np.ndarray:
     return matrix
 
 
+def tool_points(config: Dict[str, Any], arms: Sequence[str]) -> Dict[str, np.ndarray]:
+    """Per arm, the projected point (homogeneous) in the frame of the reported pose."""
+    tool_types = config["tool_types"]
+    if not isinstance(tool_types, dict) or any(arm not in tool_types for arm in arms):
+        raise ConfigError("reproject.tool_types must map every arm of reproject.arms to a tool type, "
+                          f"got {tool_types!r}")
+    return {arm: projected_point(config["point"], str(tool_types[arm]), config["tip_offset_m"]) for arm in arms}
+
+
 def plan(clip: RawClip, config: Dict[str, Any], out_dir: pathlib.Path) -> StagePlan:
     arms = tuple(config["arms"])
     bad_arms = [a for a in arms if not a.startswith("PSM")]
@@ -301,10 +310,7 @@ def plan(clip: RawClip, config: Dict[str, Any], out_dir: pathlib.Path) -> StageP
     sigma = tuple(float(s) for s in config["sigma_px"])
     if len(sigma) != 2 or min(sigma) <= 0:
         raise ConfigError(f"reproject.sigma_px must be two positive numbers, got {config['sigma_px']!r}")
-    tool_types = config["tool_types"]
-    if not isinstance(tool_types, dict) or any(arm not in tool_types for arm in arms):
-        raise ConfigError(f"reproject.tool_types must map every arm of reproject.arms to a tool type, got {tool_types!r}")
-    tool_point = {arm: projected_point(config["point"], str(tool_types[arm]), config["tip_offset_m"]) for arm in arms}
+    tool_point = tool_points(config, arms)
     hand_eye = {}
     for arm in arms:
         hand_eye[arm] = read_hand_eye(find_hand_eye(clip, arm))

@@ -1,6 +1,7 @@
 """What a stage module hands the pipeline: a per-frame function, its context and tasks, and a finish step.
 
-A stage module defines ``NAME``, ``PREREQUISITES`` (stages whose output it reads) and
+A stage module defines ``NAME``, ``PREREQUISITES`` (stages whose output it may read), optionally
+``prerequisites(config_section)`` (those this configuration reads, e.g. reproject's image_space) and
 ``plan(clip, config_section, out_dir) -> StagePlan``; ``plan`` checks that the clip has what the stage
 needs (raising StageInputError) before anything is written.
 """

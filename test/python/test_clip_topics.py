@@ -3,6 +3,7 @@
 import json
 import os
 import pathlib
+import re
 import shutil
 import subprocess
 
@@ -68,6 +69,41 @@ def test_python_table_equals_the_recorders_stream_table(args, options):
                     assert cpp[key] == value_of(row), (cpp["id"], key)
 
 
+# The C++ rows as written (the executable does not print their clip keys): the dVRK interface
+# table, or the recorders' stream table where it still held the rows.
+CPP_TABLES = (REPO / "src/dvrk/interface.cpp", REPO / "src/recorder/stream_table.cpp")
+CPP_ROW = re.compile(r'\{(?:ArmTopic::\w+,\s*)?"([^"]+)",\s*(?:\w+::)?k(\w+),\s*ArmBlock::k(\w+),\s*"([^"]+)",\s*'
+                     r'"([^"]+)",\s*(true|false)\}')
+CPP_KIND = {"JointState": topics.MessageKind.JOINT_STATE, "Pose": topics.MessageKind.POSE,
+            "Twist": topics.MessageKind.TWIST}
+CPP_BLOCK = {"Measured": topics.ArmBlock.MEASURED, "Setpoint": topics.ArmBlock.SETPOINT, "Jaw": topics.ArmBlock.JAW}
+
+
+def test_python_rows_equal_the_cpp_rows_clip_keys_included():
+    rows = []
+    for path in CPP_TABLES:
+        if path.is_file():
+            rows = CPP_ROW.findall(path.read_text())
+            if rows:
+                break
+    assert rows, f"no arm topic rows found in {[str(p) for p in CPP_TABLES]}: the C++ table moved, update CPP_TABLES"
+    cpp = [(suffix, CPP_KIND[kind], CPP_BLOCK[block], json_key, stamp_key, psm_only == "true")
+           for suffix, kind, block, json_key, stamp_key, psm_only in rows]
+    python = [(t.suffix, t.kind, t.block, t.json_key, t.stamp_key, t.psm_only) for t in topics.KINEMATIC_TABLE]
+    assert python == cpp
+
+
+def test_kind_codes_equal_the_cpp_enum():
+    header = REPO / "include/surgsync/dvrk/interface.h"
+    if not header.is_file():
+        pytest.skip(f"{header} does not exist in this tree")
+    body = re.search(r"enum class MessageKind[^{]*\{([^}]*)\}", header.read_text())
+    assert body, f"no MessageKind enum in {header}"
+    codes = {name: int(code) for name, code in re.findall(r"k(\w+)\s*=\s*(\d+)", body.group(1))}
+    names = {"JointState": "JOINT_STATE", "Pose": "POSE", "Twist": "TWIST", "Contact": "CONTACT", "Image": "IMAGE"}
+    assert {names[n]: c for n, c in codes.items()} == {k.name: k.code for k in topics.MessageKind}
+
+
 def test_every_kind_of_the_table_is_a_raw_log_message_type():
     # The raw log's binary type codes (surgsync.rawlog.reader; surgsync.rawlog before it was a package).
     try:
@@ -78,6 +114,7 @@ def test_every_kind_of_the_table_is_a_raw_log_message_type():
     assert {k.name for k in kinds} == {t.name for t in KinMessageType}
     for kind in kinds:
         assert GROUP_NAMES[KinMessageType[kind.name]] == kind.fields
+        assert int(KinMessageType[kind.name]) == kind.code
 
 
 def test_kinds_not_names_decide_the_fields():

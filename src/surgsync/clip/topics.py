@@ -3,9 +3,11 @@
 Each row says, once, what the recorders subscribe to (the dVRK CRTK topic), the message kind, the
 raw-log file and where the values land in a raw clip (block and key of kinematic/<ARM>/<i>.json,
 stamp key of time_syn/<i>.json). Builders, parsers, the dataset's fields and the validator derive
-from it; nothing reads a message kind out of a topic name. It mirrors the C++ recorders' table
-(src/recorder/stream_table.cpp); test_clip_topics.py checks it against what the ``stream_table``
-executable prints, and ``stream_manifest`` builds the same stream list as ``stream_table``.
+from it; nothing reads a message kind out of a topic name. It mirrors the C++ dVRK interface table
+(include/surgsync/dvrk/interface.h, src/dvrk/interface.cpp) that the recorders' stream table
+(src/recorder/stream_table.cpp) is built from; test_clip_topics.py checks it against what the
+``stream_table`` executable prints (``stream_manifest`` builds the same stream list) and against
+the C++ rows' clip keys.
 """
 from __future__ import annotations
 
@@ -38,6 +40,11 @@ class MessageKind(enum.Enum):
         """The value groups of one sample in a kinematic record (the raw log's column groups)."""
         return _KIND_FIELDS[self]
 
+    @property
+    def code(self) -> int:
+        """The raw kinematic log's message_type code (docs/raw_log_format.md; C++ dvrk::MessageKind)."""
+        return _KIND_CODES[self]
+
 
 _KIND_FIELDS: Dict[MessageKind, Tuple[str, ...]] = {
     MessageKind.JOINT_STATE: ("position", "velocity", "effort"),
@@ -46,6 +53,8 @@ _KIND_FIELDS: Dict[MessageKind, Tuple[str, ...]] = {
     MessageKind.CONTACT: ("state",),
     MessageKind.IMAGE: (),
 }
+_KIND_CODES: Dict[MessageKind, int] = {MessageKind.JOINT_STATE: 1, MessageKind.POSE: 2, MessageKind.TWIST: 3,
+                                       MessageKind.CONTACT: 4, MessageKind.IMAGE: 5}
 #: Fixed lengths of pose and twist groups (joint-state groups have one value per joint).
 _GROUP_LENGTH = {(MessageKind.POSE, "position"): 3, (MessageKind.POSE, "orientation"): 4,
                  (MessageKind.TWIST, "linear"): 3, (MessageKind.TWIST, "angular"): 3}

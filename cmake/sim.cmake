@@ -72,5 +72,7 @@ if(CATKIN_ENABLE_TESTING)
   endif()
   add_rostest(test/rostest/sim_ground_truth.test)
   add_rostest(test/rostest/sim_faults.test)
+  # The C++ defaults of dvrk_sim and camera_sim equal config/sim.yaml, key for key.
+  add_rostest(test/rostest/sim_defaults.test)
   add_rostest(test/rostest/latency_probe.test DEPENDENCIES camera_sim)  # latency_probe.py (needs a master) recovers camera_sim's latencies
 endif()

@@ -134,7 +134,8 @@ def test_time_syn_and_kinematic_records_use_the_table_keys():
     stamps = {row.name: 1_000 + i for i, row in enumerate(topics.KINEMATIC_TABLE)}
     record = schema.time_syn_record({"left": 1_000}, {"PSM1": stamps})
     for row in topics.KINEMATIC_TABLE:
-        assert record["Kinematics_set_1"]["PSM1"][row.block.value][row.stamp_key] == schema.stamp_to_dict(stamps[row.name])
+        block = record["Kinematics_set_1"]["PSM1"][row.block.value]
+        assert block[row.stamp_key] == schema.stamp_to_dict(stamps[row.name])
     assert schema.parse_time_syn(record)["kinematics"]["PSM1"] == stamps
     samples = {"jaw_measured_js": {"position": [0.25]}, "measured_cv": {"linear": [1, 2, 3], "angular": [4, 5, 6]}}
     parsed = schema.parse_kinematic_record(schema.kinematic_record("PSM2", samples))

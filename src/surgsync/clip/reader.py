@@ -52,8 +52,7 @@ class RawClip:
 
     def streams(self) -> List[str]:
         """Camera streams present: left, right, side (side1 offline)."""
-        return [s for s in ("left", "right", "side")
-                if (self.path / schema.image_folder(s, self.variant)).is_dir()]
+        return [c.name for c in schema.CAMERAS if (self.path / schema.image_folder(c.name, self.variant)).is_dir()]
 
     def image_path(self, stream: str, index: int) -> pathlib.Path:
         return self.path / schema.image_folder(stream, self.variant) / f"{int(index)}.png"

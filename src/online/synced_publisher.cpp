@@ -72,10 +72,10 @@ nlohmann::json SyncedPublisher::report() const {
           {"dropped_queue_full", queue_.droppedCount()},
           {"without_subscriber", without_subscriber_},
           {"realtime_priority", realtime_priority_.load()},
-          {"latency_ms", summaryJson(summarize(latency_ms_))},
-          {"decision_ms", summaryJson(summarize(decision_ms_))},
-          {"handoff_ms", summaryJson(summarize(handoff_ms_))},
-          {"publish_ms", summaryJson(summarize(publish_ms_))}};
+          {"latency_ms", latencySummaryJson(summarize(latency_ms_))},
+          {"decision_ms", latencySummaryJson(summarize(decision_ms_))},
+          {"handoff_ms", latencySummaryJson(summarize(handoff_ms_))},
+          {"publish_ms", latencySummaryJson(summarize(publish_ms_))}};
 }
 
 }  // namespace online

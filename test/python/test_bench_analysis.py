@@ -148,7 +148,7 @@ def online_report(**changes):
               "drops": {"reference_before_stream_start": 6, "queue_overflow": 270, "match_total": 24},
               "png": {"encoder": "fast", "packets_at_effort": {"2": 100, "0": 200}}, "disk_mb_per_s": 200.0,
               "synced": {"published": 280, "offered": 570, "dropped_queue_full": 290, "without_subscriber": 0,
-                         "latency_ms": {"count": 280, "median": 1.2, "p99": 8.0, "max": 20.0, "mean": 1.5}}}
+                         "latency_ms": {"count": 280, "median_ms": 1.2, "p99_ms": 8.0, "max_ms": 20.0, "mean_ms": 1.5}}}
     report.update(changes)
     return report
 
@@ -159,7 +159,7 @@ def test_matched_left_images_count_what_was_published_while_recording():
     assert figures["left_published_while_recording"] == 600
     assert figures["matched_fraction"] == pytest.approx(570 / 594)
     assert figures["matched_of_received"] == pytest.approx(570 / 594)
-    assert figures["synced"]["latency_ms"]["median"] == 1.2 and figures["queue_overflow"] == 270
+    assert figures["synced"]["latency_ms"]["median_ms"] == 1.2 and figures["queue_overflow"] == 270
     lost_in_transport = analysis.online_figures(online_report(references_received=400, packets_admitted=394), left)
     assert lost_in_transport["matched_of_received"] == 1.0
     assert lost_in_transport["matched_fraction"] == pytest.approx(394 / 594)

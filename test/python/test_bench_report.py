@@ -54,7 +54,7 @@ def with_online_figures(data, matched=0.995, latency=None):
     online = data["paper"]["online"]
     online["online"] = {"matched_fraction": matched,
                         "synced": {"latency_ms": latency if latency is not None else
-                                   {"count": 100, "median": 1.5, "p99": 12.0, "max": 30.0}}}
+                                   {"count": 100, "median_ms": 1.5, "p99_ms": 12.0, "max_ms": 30.0}}}
     return data
 
 
@@ -140,8 +140,8 @@ def test_online_rows_and_codec_text():
     data["paper"]["online"]["online"].update(packets_admitted=570, packets_written=300, matched_of_received=0.99,
                                              match_drops=3, queue_overflow=270, disk_mb_per_s=200.0,
                                              png={"packets_at_effort": {"2": 100, "0": 200}})
-    data["paper"]["online"]["online"]["synced"].update(published=280, offered=570, decision_ms={"p99": 0.5},
-                                                       handoff_ms={"p99": 7.25}, publish_ms={"p99": 1.0})
+    data["paper"]["online"]["online"]["synced"].update(published=280, offered=570, decision_ms={"p99_ms": 0.5},
+                                                       handoff_ms={"p99_ms": 7.25}, publish_ms={"p99_ms": 1.0})
     data["paper"]["online"]["pixel_check"] = {"checked": 15, "mismatched": 0}
     row = report.online_rows(data)[0]
     assert row[1:4] == ["570", "300", "99.5 %"] and row[7] == "100 / 0 / 200" and row[8] == "280 / 570"

@@ -132,7 +132,7 @@ class SyncedPublishChecks(unittest.TestCase):
         self.assertGreater(synced["latency_ms"]["count"], 0)
         for part in ("decision_ms", "handoff_ms", "publish_ms"):  # the latency's parts, per packet
             self.assertEqual(synced[part]["count"], synced["latency_ms"]["count"], part)
-            self.assertGreaterEqual(synced[part]["median"], 0.0, part)
+            self.assertGreaterEqual(synced[part]["median_ms"], 0.0, part)
 
     def test_publisher_thread_got_the_realtime_priority_where_permitted(self):
         # realtime_priority 10 (the default): root always may; other users only with RLIMIT_RTPRIO.

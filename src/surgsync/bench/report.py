@@ -228,7 +228,7 @@ def _online_targets(name: str, scenario: Mapping[str, Any], online: Optional[Map
                     lambda v: v <= TARGET_ONLINE_LATENCY_MEAN_MS)]
     if scenario.get("synced_subscriber"):
         pub = (_get(online, "online", "synced", "latency_ms") or {}) if online else {}
-        median, p99 = (pub.get("median"), pub.get("p99")) if pub.get("count") else (None, None)
+        median, p99 = (pub.get("median_ms"), pub.get("p99_ms")) if pub.get("count") else (None, None)
         value = None if median is None or p99 is None else max(median / TARGET_PUBLICATION_MEDIAN_MS,
                                                                    p99 / TARGET_PUBLICATION_P99_MS)
         rows.append(_target_row(f"{name}: publication latency median / p99 (ms)", online,
@@ -369,9 +369,9 @@ def online_rows(results) -> List[List[str]]:
                      str(figures.get("match_drops")), str(figures.get("queue_overflow")),
                      " / ".join(str(efforts.get(k, 0)) for k in ("2", "1", "0")),
                      f"{synced.get('published')} / {synced.get('offered')}",
-                     f"{_num(latency.get('median'))} / {_num(latency.get('p99'))} / {_num(latency.get('max'))}"
+                     f"{_num(latency.get('median_ms'))} / {_num(latency.get('p99_ms'))} / {_num(latency.get('max_ms'))}"
                      if latency.get("count") else "- (no subscriber)",
-                     " / ".join(_num((synced.get(part) or {}).get("p99"))
+                     " / ".join(_num((synced.get(part) or {}).get("p99_ms"))
                                 for part in ("decision_ms", "handoff_ms", "publish_ms"))
                      if latency.get("count") else "-",
                      _num(figures.get("disk_mb_per_s"), 1),

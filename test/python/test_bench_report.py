@@ -1,5 +1,5 @@
 """surgsync.bench.report: table cells, the marking of runs whose source fell behind, targets, ratios."""
-from surgsync.bench import report
+from surgsync.bench import report, targets
 
 
 def latency(mean, std=0.1, median=None, p99=None, maximum=None, count=100):
@@ -61,7 +61,7 @@ def with_online_figures(data, matched=0.995, latency=None):
 def test_targets_are_met_missed_or_not_counted():
     data = with_online_figures(results())
     data["paper"]["online"]["output_rate_hz"]["packets"] = 31.0
-    rows = {r[0]: r for r in report.targets(data, [SCENARIO])}
+    rows = {r[0]: r for r in targets.targets(data, [SCENARIO])}
     assert rows["paper: online packets written per second"][2:] == ["31.00", "met"]
     assert rows["paper: online left images matched"][2:] == ["99.5 %", "met"]
     assert rows["paper: online kinematic nearest-sample latency mean (ms)"][3] == "met"
@@ -70,25 +70,25 @@ def test_targets_are_met_missed_or_not_counted():
     assert rows["paper: offline samples on disk"][3] == "MISSED"
     detached = "paper: detached_match time ÷ recorded time (10 Hz, 3 cameras)"
     assert rows[detached][1:] == ["≤ 0.5", "0.80", "MISSED"]
-    short_clip = {r[0]: r for r in report.targets(data, [dict(SCENARIO, detached_match_fps=15.0)])}
+    short_clip = {r[0]: r for r in targets.targets(data, [dict(SCENARIO, detached_match_fps=15.0)])}
     assert short_clip[detached][3] == "MISSED (not comparable: a 9.9 Hz clip of the 15 Hz asked for)"
     behind = with_online_figures(results(online_kept_up=False))
-    rows = {r[0]: r for r in report.targets(behind, [SCENARIO])}
+    rows = {r[0]: r for r in targets.targets(behind, [SCENARIO])}
     assert rows["paper: online packets written per second"][3] == "MISSED (not counted: source behind)"
 
 
 def test_raw_cameras_make_offline_completeness_a_best_effort_and_no_subscriber_no_latency_row():
     data = with_online_figures(results(), latency={"count": 0})
     raw = dict(SCENARIO, image_transport="raw")
-    rows = {r[0]: r for r in report.targets(data, [raw])}
+    rows = {r[0]: r for r in targets.targets(data, [raw])}
     assert rows["paper: offline frames on disk"][1:] == ["best the CPU and disk allow", "100.0 %",
                                                          "best effort: see the budget"]
     assert rows["paper: publication latency median / p99 (ms)"][2:] == ["- / -", "no value"]
-    rows = {r[0]: r for r in report.targets(data, [dict(raw, synced_subscriber=False)])}
+    rows = {r[0]: r for r in targets.targets(data, [dict(raw, synced_subscriber=False)])}
     assert "paper: publication latency median / p99 (ms)" not in rows
-    assert report.targets(data, [dict(SCENARIO, targets=False)]) == []
+    assert targets.targets(data, [dict(SCENARIO, targets=False)]) == []
     failed = {"paper": {"online": {"recorder": "online", "error": "online exited with code 1"}}}
-    rows = {r[0]: r for r in report.targets(failed, [dict(SCENARIO, recorders=["online"])])}
+    rows = {r[0]: r for r in targets.targets(failed, [dict(SCENARIO, recorders=["online"])])}
     assert rows["paper: online packets written per second"][3] == "not measured (online exited with code 1)"
 
 
@@ -156,13 +156,13 @@ def test_online_rows_and_codec_text():
 
 
 def test_paper_comparison_gives_ours_over_paper():
-    text = report.paper_comparison("paper", results()["paper"], side_camera=True)
+    text = targets.paper_comparison("paper", results()["paper"], side_camera=True)
     row = next(line for line in text.splitlines() if line.startswith("| online: recording frequency"))
     assert "| 4.04 | 14.000 | 3.465 |" in row
     row = next(line for line in text.splitlines() if line.startswith("| offline: left frames on disk"))
     assert "| 10 | 60.000 | 6.000 |" in row
     assert "| offline: detached matching time ÷ recorded time | 3-5 | 0.800 | 0.160-0.267 |" in text
-    no_side = report.paper_comparison("no-side", results()["paper"], side_camera=False)
+    no_side = targets.paper_comparison("no-side", results()["paper"], side_camera=False)
     assert "| offline: left frames on disk per s (Hz) | 15 | 60.000 | 4.000 |" in no_side
 
 

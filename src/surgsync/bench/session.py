@@ -13,7 +13,7 @@ from typing import Any, Callable, Dict, List, Mapping, Optional, Sequence
 
 from ..clip.io import atomic_write_bytes, read_json
 from ..rawlog.recording import RawRecording
-from . import analysis, codec_bench, report, stages
+from . import analysis, codec_bench, report, stages, targets
 from .errors import BenchError
 from .runner import (ROSBAG_RECORD, ScenarioRuns, load_average, read_bag_stamps, run_detached_match, run_scenario)
 from .scenarios import RECORDERS, BenchConfig, Scenario
@@ -171,7 +171,7 @@ def add_stage_costs(results: Dict[str, Dict[str, Dict[str, Any]]], scenarios: Se
                                ((result.get("intake") or {}).get("received_hz") or {}).values())
                 result["stages"] = stages.online_stages(usage["cpu_s"], usage.get("system_cpu_s"), wall, figures,
                                                         received, cameras, compressed, costs)
-                result["budget"] = stages.online_budget(result["stages"]["rest_cores"], report.TARGET_ONLINE_PACKETS_HZ,
+                result["budget"] = stages.online_budget(result["stages"]["rest_cores"], targets.TARGET_ONLINE_PACKETS_HZ,
                                                         cameras, compressed, costs, available,
                                                         achieved_hz=(result.get("output_rate_hz") or {}).get("packets"))
             elif recorder == "offline":
@@ -189,7 +189,7 @@ def add_stage_costs(results: Dict[str, Dict[str, Dict[str, Any]]], scenarios: Se
                 if detached.get("frames"):
                     detached["stages"] = stages.detached_stages(detached["cpu_s"], detached["frames"], cameras, costs)
                     detached["budget"] = stages.detached_budget(detached.get("cpu_per_recorded_s"), cores,
-                                                                report.TARGET_DETACHED_PER_RECORDED)
+                                                                targets.TARGET_DETACHED_PER_RECORDED)
                     other = (detached.get("beside") or {}).get("other_processes_cores")
                     detached["budget"]["available_cores"] = cores - other if other is not None else None
 

@@ -130,3 +130,18 @@ def test_bad_input_is_a_clear_error(study, tmp_path, capsys):
     with pytest.raises(ScoreError):
         grs_scores(operator_profile("none"), 0)
     assert GRS_ITEMS[0] == "respect_for_tissue"
+
+
+def test_motion_channels_and_centring():
+    from surgsync.skill.model import centre
+    kinematics = np.zeros((3, 14), np.float32)
+    kinematics[:, 6:9] = [[3, 4, 0], [0, 0, 0], [0, 0, 0]]   # PSM1 velocity
+    kinematics[:, 12] = [0.1, 0.5, 0.2]                      # PSM1 jaw
+    channels = features.motion_channels(kinematics)
+    np.testing.assert_allclose(channels[:, 0], [5, 0, 0])           # |v|
+    np.testing.assert_allclose(channels[:, 2], [0, 5, 0])           # |dv|
+    np.testing.assert_allclose(channels[:, 4], [0, 0.4, 0.3], atol=1e-6)  # |d jaw|
+    kinematics[:, 0] = [1, 2, 3]
+    centred = centre([kinematics, np.ones((3, 2))], 6)
+    np.testing.assert_allclose(centred[0][:, 0], [-1, 0, 1])
+    assert centred[0][0, 12] == pytest.approx(0.1) and kinematics[0, 0] == 1  # a copy

@@ -67,6 +67,24 @@ def kinematic_stream(data: ClipDataset) -> np.ndarray:
     return _fill_forward(stream).astype(np.float32)
 
 
+MOTION_CHANNELS = ("PSM1.speed", "PSM2.speed", "PSM1.dv", "PSM2.dv", "PSM1.djaw", "PSM2.djaw")
+
+
+def motion_channels(kinematics: np.ndarray) -> np.ndarray:
+    """Per-frame magnitudes the kinematic path sees beside the 14-D stream (frames, 6): each tip's
+    speed |v|, the change of its velocity since the previous frame |dv| and the jaw's |d opening|
+    (0 for the first frame). They are functions of the 14 columns, given to the encoder because
+    a linear layer cannot form a norm, and pauses (|v| ~ 0), tremor (|dv|) and repeated grasps
+    (|d jaw|) are what the simulated profiles vary."""
+    velocity = kinematics[:, 6:12].reshape(len(kinematics), 2, 3)
+    speed = np.linalg.norm(velocity, axis=2)
+    dv = np.zeros_like(speed)
+    dv[1:] = np.linalg.norm(np.diff(velocity, axis=0), axis=2)
+    djaw = np.zeros((len(kinematics), 2), kinematics.dtype)
+    djaw[1:] = np.abs(np.diff(kinematics[:, 12:14], axis=0))
+    return np.concatenate([speed, dv, djaw], axis=1).astype(np.float32)
+
+
 def _gesture_slot(label) -> Optional[int]:
     text = str(label).strip().upper()
     if not text.startswith("G"):

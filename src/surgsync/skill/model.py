@@ -27,6 +27,11 @@ class HyperParameters:
     contrastive_weight: float = 0.1
     temperature: float = 0.2
     min_segment_frames: int = 16
+    dropout: float = 0.2
+    # the first this many kinematic columns (the tip positions) are centred on each crop's mean:
+    # where the tools happen to be says nothing of skill, and uncentred they let the model
+    # recognise training clips instead of learning motion (seen: SROCC 0.39 -> see docs)
+    centred_columns: int = 6
 
     def as_dict(self) -> Dict:
         return dataclasses.asdict(self)
@@ -37,7 +42,7 @@ def _torch():
     return torch
 
 
-def build_model(stream_dims: Sequence[int], n_items: int, hidden: int):
+def build_model(stream_dims: Sequence[int], n_items: int, hidden: int, dropout: float = 0.0):
     torch = _torch()
     nn = torch.nn
 
@@ -61,7 +66,9 @@ def build_model(stream_dims: Sequence[int], n_items: int, hidden: int):
         def __init__(self):
             super().__init__()
             self.paths = nn.ModuleList(PathEncoder(d) for d in stream_dims)
-            self.fuse = nn.Sequential(nn.Linear(2 * hidden * len(stream_dims), hidden), nn.ReLU())
+            self.fuse = nn.Sequential(nn.Dropout(dropout),
+                                      nn.Linear(2 * hidden * len(stream_dims), hidden), nn.ReLU(),
+                                      nn.Dropout(dropout))
             self.heads = nn.ModuleList(nn.Linear(hidden, 1) for _ in range(n_items))
 
         def forward(self, streams, mask):
@@ -105,6 +112,15 @@ class Normalizer:
         return normalized * self.label_std + self.label_mean
 
 
+def centre(streams: Sequence[np.ndarray], columns: int) -> List[np.ndarray]:
+    """The kinematic stream (first) with its first ``columns`` centred on their mean."""
+    if columns <= 0 or not len(streams[0]):
+        return list(streams)
+    kinematics = streams[0].copy()
+    kinematics[:, :columns] -= kinematics[:, :columns].mean(0)
+    return [kinematics] + list(streams[1:])
+
+
 def _crops(clips, rng, hp: HyperParameters):
     """Random crops of every clip, padded to crop_frames: (streams, mask, clip ids)."""
     torch = _torch()
@@ -116,9 +132,10 @@ def _crops(clips, rng, hp: HyperParameters):
         for _ in range(hp.crops_per_clip):
             start = int(rng.integers(0, max(1, frames - hp.crop_frames + 1)))
             length = min(hp.crop_frames, frames - start)
+            crop = centre([s[start:start + length] for s in streams], hp.centred_columns)
             for k in range(n_streams):
                 padded = np.zeros((hp.crop_frames, streams[k].shape[1]), np.float32)
-                padded[:length] = streams[k][start:start + length]
+                padded[:length] = crop[k]
                 batch[k].append(padded)
             mask = np.zeros(hp.crop_frames, np.float32)
             mask[:length] = 1.0
@@ -137,7 +154,8 @@ def train(clips: Sequence[Sequence[np.ndarray]], labels: np.ndarray, hp: HyperPa
     normalizer = Normalizer(clips, labels)
     data = [normalizer.features(c) for c in clips]
     targets = torch.from_numpy(normalizer.labels(labels)).to(device)
-    model = build_model([s.shape[1] for s in data[0]], labels.shape[1], hp.hidden).to(device)
+    model = build_model([s.shape[1] for s in data[0]], labels.shape[1], hp.hidden,
+                        hp.dropout).to(device)
     optimizer = torch.optim.AdamW(model.parameters(), lr=hp.learning_rate,
                                   weight_decay=hp.weight_decay)
     history = []
@@ -167,7 +185,8 @@ def predict(model, normalizer: Normalizer, clip_streams: Sequence[np.ndarray], s
     total, weight = 0.0, 0
     with torch.no_grad():
         for a, b in usable:
-            x = [torch.from_numpy(s[a:b]).unsqueeze(0).to(device) for s in streams]
+            x = [torch.from_numpy(s).unsqueeze(0).to(device)
+                 for s in centre([s[a:b] for s in streams], hp.centred_columns)]
             mask = torch.ones(1, b - a, device=device)
             predicted, _ = model(x, mask)
             total = total + predicted[0].cpu().numpy() * (b - a)

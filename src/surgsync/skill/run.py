@@ -64,7 +64,8 @@ def load_study(root: pathlib.Path, scores_path: pathlib.Path, task: Optional[str
 
 
 def streams_of(clip: features.ClipStreams, use_visual: bool) -> List[np.ndarray]:
-    streams = [clip.kinematics, clip.gestures]
+    kinematic = np.concatenate([clip.kinematics, features.motion_channels(clip.kinematics)], 1)
+    streams = [kinematic, clip.gestures]
     if use_visual:
         streams.append(clip.visual)
     return streams

@@ -29,10 +29,10 @@ reproject:
   pose_topic: local_measured_cp  # kinematic pose of the tool in the PSM base frame (or measured_cp)
   point: yaw_link            # yaw_link: the tool-yaw link point of the arm's tool type (the paper's; the
                              #   wrist-yaw joint origin, docs/toolbox.md); tip: pose origin + tip_offset_m
-  tool_types:                # per arm, the dVRK tool definition name (or SURGSYNC_SIM for simulator clips)
-    PSM1: LARGE_NEEDLE_DRIVER_400006
-    PSM2: LARGE_NEEDLE_DRIVER_400006
-    PSM3: LARGE_NEEDLE_DRIVER_400006
+  tool_types: null           # per arm, the dVRK tool definition name (SURGSYNC_SIM: the simulator's tool);
+                             #   an arm not set here (null: none) takes the clip's meta_data.json tool_types
+                             #   entry (simulator clips: SURGSYNC_SIM), else default_tool_type
+  default_tool_type: LARGE_NEEDLE_DRIVER_400006  # arms that neither tool_types nor the clip name
   tip_offset_m: [0.0, 0.0, 0.0]  # with point: tip, the projected point in the reported tool frame
   sigma_px: [10.0, 10.0]     # heatmap sigma_x, sigma_y in pixels: G = exp(-(dx^2/sx^2 + dy^2/sy^2))
   min_depth_m: 0.001         # a tip nearer than this along the optical axis is flagged behind the camera

@@ -181,5 +181,7 @@ def make_sim_clip(data_root, frames: int = 6, frame_step_ns: int = 700_000_000,
             shutil.copyfile(sim_calibration.CONFIG_DIR / "calibration" / name, folder / name)
         writer.copy_hand_eye([sim_calibration.hand_eye_path("PSM1"),
                               sim_calibration.hand_eye_path("PSM2", variant="dVRK")])
-        writer.finalize()
+        # as the recorders write it with sim:=true: the simulator's tool type per PSM (reproject reads it)
+        writer.finalize(meta_data_record(case_type="Digital Simulation",
+                                         tool_types={arm: "SURGSYNC_SIM" for arm in schema.PSM_ARMS}))
     return writer.path

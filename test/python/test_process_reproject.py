@@ -188,3 +188,18 @@ def test_unknown_tool_type_and_point_are_config_errors(tmp_path, capsys):
     assert "reproject.point must be yaw_link or tip" in capsys.readouterr().err
     assert run_reproject(tmp_path, clip, image_space="warped") == 1
     assert "reproject.image_space must be one of raw, rectified, resized" in capsys.readouterr().err
+
+
+def test_tool_types_precedence_config_then_clip_then_default():
+    from surgsync.process.errors import ConfigError
+    from surgsync.process.tools import resolve_tool_types
+    meta = {"tool_types": {"PSM1": "SURGSYNC_SIM", "PSM2": None}}
+    arms = ("PSM1", "PSM2")
+    assert resolve_tool_types(None, "LARGE_NEEDLE_DRIVER_400006", meta, arms) == {
+        "PSM1": "SURGSYNC_SIM", "PSM2": "LARGE_NEEDLE_DRIVER_400006"}
+    assert resolve_tool_types({"PSM1": "PROGRASP_FORCEPS_400093"}, "LARGE_NEEDLE_DRIVER_400006", meta, arms) == {
+        "PSM1": "PROGRASP_FORCEPS_400093", "PSM2": "LARGE_NEEDLE_DRIVER_400006"}
+    assert resolve_tool_types(None, "CADIERE_FORCEPS_400049", None, arms) == {
+        "PSM1": "CADIERE_FORCEPS_400049", "PSM2": "CADIERE_FORCEPS_400049"}
+    with pytest.raises(ConfigError, match="must be null or a mapping"):
+        resolve_tool_types(["SURGSYNC_SIM"], "LARGE_NEEDLE_DRIVER_400006", meta, arms)

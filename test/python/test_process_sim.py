@@ -48,9 +48,6 @@ def test_heatmap_peak_is_within_3_px_of_the_true_tip_in_every_visible_frame(sim_
     assert checked >= 8  # most of the 4 frames x 2 arms x 2 cameras see the tips
 
 
-SIM_TOOLS = "tool_types: {PSM1: SURGSYNC_SIM, PSM2: SURGSYNC_SIM, PSM3: SURGSYNC_SIM}"
-
-
 def rectified_truth(raw_pixel, camera, model):
     """The true raw pixel carried into the rectified image through OpenCV's own undistortion."""
     calibration = load_camera(camera)
@@ -61,9 +58,11 @@ def rectified_truth(raw_pixel, camera, model):
 
 
 def test_defaults_project_the_yaw_link_into_the_rectified_images(sim_clip, tmp_path):
-    # the defaults (point yaw_link, image_space rectified) with the simulator's tool geometry
+    # the defaults (point yaw_link, image_space rectified, no tool_types): the simulator's tool
+    # geometry comes from the clip's meta_data.json tool_types (SURGSYNC_SIM)
+    assert RawClip(sim_clip).meta()["tool_types"]["PSM1"] == "SURGSYNC_SIM"
     config = tmp_path / "sim.yaml"
-    config.write_text(f"reproject: {{sigma_px: [6, 6], {SIM_TOOLS}}}\n")
+    config.write_text("reproject: {sigma_px: [6, 6]}\n")
     assert pipeline.main([str(sim_clip), "--stages", "reproject", "--config", str(config), "--quiet",
                           "--workers", "1", "--force"]) == 0
     raw, model = RawClip(sim_clip), read_rectified(sim_clip)
@@ -95,8 +94,8 @@ def test_defaults_project_the_yaw_link_into_the_rectified_images(sim_clip, tmp_p
 
 def test_resized_clip_reprojects_within_1_px_of_the_truth_at_the_new_scale(sim_clip, tmp_path):
     config = tmp_path / "resize.yaml"
-    config.write_text(f"resize: {{scale: 0.5}}\nreproject: {{image_space: resized, save_attention: false, "
-                      f"{SIM_TOOLS}}}\n")
+    # no tool_types: the clip's meta_data.json names SURGSYNC_SIM
+    config.write_text("resize: {scale: 0.5}\nreproject: {image_space: resized, save_attention: false}\n")
     assert pipeline.main([str(sim_clip), "--stages", "reproject", "--config", str(config), "--quiet",
                           "--workers", "1", "--force"]) == 0  # runs resize first
     raw = RawClip(sim_clip)
@@ -113,6 +112,27 @@ def test_resized_clip_reprojects_within_1_px_of_the_truth_at_the_new_scale(sim_c
         assert np.hypot(row["u_px"] - truth[0], row["v_px"] - truth[1]) <= 1.0, row
         checked += 1
     assert checked >= 8
+
+
+def test_config_tool_types_override_the_clips_per_arm(sim_clip, tmp_path):
+    # PSM1 set in the config (a dVRK tool: offset zero, so the reported pose, the jaw tip, is
+    # projected); PSM2 not set: the clip's SURGSYNC_SIM (the yaw-link point)
+    config = tmp_path / "override.yaml"
+    config.write_text("reproject: {image_space: raw, save_heatmap: false, save_attention: false, "
+                      "tool_types: {PSM1: LARGE_NEEDLE_DRIVER_400006}}\n")
+    assert pipeline.main([str(sim_clip), "--stages", "reproject", "--config", str(config), "--quiet",
+                          "--workers", "1", "--force"]) == 0
+    raw = RawClip(sim_clip)
+    checked = set()
+    for row in read_tips(sim_clip):
+        if row["status"] != "visible":
+            continue
+        sample_ns = raw.time_syn(row["frame"])["kinematics"][row["arm"]]["local_measured_cp"]
+        truth = (true_tip_pixel if row["arm"] == "PSM1" else true_yaw_link_pixel)(row["arm"], sample_ns,
+                                                                                  row["camera"])
+        assert np.hypot(row["u_px"] - truth[0], row["v_px"] - truth[1]) < 0.01, row
+        checked.add(row["arm"])
+    assert checked == {"PSM1", "PSM2"}
 
 
 def factory_size(raw, camera):

@@ -37,7 +37,7 @@ from . import rectify, resize
 from .common import has_images, frame_file, read_image, require_finished, to_gray, write_png
 from .errors import ConfigError, StageInputError
 from .stage import StagePlan
-from .tools import projected_point
+from .tools import projected_point, resolve_tool_types
 
 NAME = "reproject"
 #: Every stage it may read (a redone one makes this stage stale); ``prerequisites`` picks by config.
@@ -290,13 +290,23 @@ def _matrix4(value: Any, key: str) -> np.ndarray:
     return matrix
 
 
-def tool_points(config: Dict[str, Any], arms: Sequence[str]) -> Dict[str, np.ndarray]:
-    """Per arm, the projected point (homogeneous) in the frame of the reported pose."""
-    tool_types = config["tool_types"]
-    if not isinstance(tool_types, dict) or any(arm not in tool_types for arm in arms):
-        raise ConfigError("reproject.tool_types must map every arm of reproject.arms to a tool type, "
-                          f"got {tool_types!r}")
-    return {arm: projected_point(config["point"], str(tool_types[arm]), config["tip_offset_m"]) for arm in arms}
+def clip_meta_or_none(clip: RawClip) -> Optional[Dict[str, Any]]:
+    """The clip's meta_data.json, or None where it is missing or unreadable (tool types then come
+    from the config alone; validate_clip reports the file)."""
+    try:
+        meta = clip.meta()
+    except ClipError:
+        return None
+    return meta if isinstance(meta, dict) else None
+
+
+def tool_points(config: Dict[str, Any], arms: Sequence[str],
+                meta: Optional[Dict[str, Any]] = None) -> Dict[str, np.ndarray]:
+    """Per arm, the projected point (homogeneous) in the frame of the reported pose; the tool types
+    from the config, else the clip's meta_data.json (tools.resolve_tool_types)."""
+    tool_types = resolve_tool_types(config["tool_types"], str(config["default_tool_type"]), meta, arms)
+    log.info("reproject: tool types %s", ", ".join(f"{arm} {kind}" for arm, kind in tool_types.items()))
+    return {arm: projected_point(config["point"], tool_types[arm], config["tip_offset_m"]) for arm in arms}
 
 
 def plan(clip: RawClip, config: Dict[str, Any], out_dir: pathlib.Path) -> StagePlan:
@@ -310,7 +320,7 @@ def plan(clip: RawClip, config: Dict[str, Any], out_dir: pathlib.Path) -> StageP
     sigma = tuple(float(s) for s in config["sigma_px"])
     if len(sigma) != 2 or min(sigma) <= 0:
         raise ConfigError(f"reproject.sigma_px must be two positive numbers, got {config['sigma_px']!r}")
-    tool_point = tool_points(config, arms)
+    tool_point = tool_points(config, arms, clip_meta_or_none(clip))
     hand_eye = {}
     for arm in arms:
         hand_eye[arm] = read_hand_eye(find_hand_eye(clip, arm))

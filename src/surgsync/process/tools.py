@@ -15,7 +15,7 @@ reports the jaw tip, ``PSM_WRIST_TO_TIP_M`` beyond the wrist-yaw joint along the
 """
 from __future__ import annotations
 
-from typing import Dict, NamedTuple, Tuple
+from typing import Any, Dict, Mapping, NamedTuple, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -66,3 +66,24 @@ def projected_point(point: str, tool_type: str, tip_offset_m) -> np.ndarray:
             raise ConfigError("reproject.tip_offset_m must be three numbers (metres, tip frame)")
         return np.append(offset, 1.0)
     raise ConfigError(f"reproject.point must be yaw_link or tip, got {point!r}")
+
+
+#: meta_data.json key, per PSM, of the tool type (a TOOL_GEOMETRY name): the simulator's recorders
+#: write SURGSYNC_SIM; the released ``tool`` key holds only the coarse public vocabulary
+#: (Large_Needle_Driver, ...), which does not say where the reported pose sits on the tool.
+META_TOOL_TYPES_KEY = "tool_types"
+
+
+def resolve_tool_types(configured: Any, default_tool_type: str, meta: Optional[Mapping[str, Any]],
+                       arms: Sequence[str]) -> Dict[str, str]:
+    """Per arm, the tool type reproject uses. Precedence, arm by arm: ``reproject.tool_types`` (a
+    mapping, or null for none), then the clip's meta_data.json ``tool_types`` (non-null entries),
+    then ``reproject.default_tool_type``."""
+    if configured is None:
+        configured = {}
+    if not isinstance(configured, dict):
+        raise ConfigError(f"reproject.tool_types must be null or a mapping arm -> tool type, got {configured!r}")
+    from_clip = (meta or {}).get(META_TOOL_TYPES_KEY)
+    if not isinstance(from_clip, dict):
+        from_clip = {}
+    return {arm: str(configured.get(arm) or from_clip.get(arm) or default_tool_type) for arm in arms}

@@ -26,8 +26,9 @@ def _flatten(state):
                                                 ("expert", 2**40 + 3)])
 def test_profile_mirror_equals_cpp_bit_for_bit(name, operator_seed):
     # inside and after a pause window, negative time, far future
-    times = [0, -7 * MS, EPOCH_NS, EPOCH_NS + 123_456_789, EPOCH_NS + 400 * MS,
-             EPOCH_NS + 3_000 * MS + 17, 2**62 + 17]
+    times = [0, -7 * MS, EPOCH_NS + 123_456_789, 2**62 + 17]
+    # every 37 ms over one 6 s pause period: ramps, hold and free motion of any profile
+    times += [EPOCH_NS + k * 37 * MS + 11 for k in range(163)]
     out = subprocess.run([str(workspace_binary("sim_trajectory_dump")), str(DEFAULT_SEED), name,
                           str(operator_seed)] + [str(t) for t in times],
                          check=True, capture_output=True, text=True).stdout.splitlines()

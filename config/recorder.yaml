@@ -28,4 +28,5 @@ user_id: ""
 skill_level: ""             # Expert | Intermediate | Novice | Others
 case_type: ""               # Clinical | Ex-vivo | Table-Top Phantom | Digital Simulation | Physical Simulation | Others
 tools: ""                   # "PSM1:Large_Needle_Driver PSM2:Prograsp_Forceps" or a dict {PSM1: ..., PSM2: ...}
+tool_types: ""              # "PSM1:LARGE_NEEDLE_DRIVER_400006 ..." or a dict: dVRK tool definition names for reproject (sim:=true: SURGSYNC_SIM); "": the toolbox's default
 task: ""

@@ -19,6 +19,7 @@
   <arg name="user_id" default=""/>
   <arg name="skill_level" default="" doc="Expert | Intermediate | Novice | Others"/>
   <arg name="case_type" default="" doc="Clinical | Ex-vivo | Table-Top Phantom | Digital Simulation | Physical Simulation | Others"/>
+  <arg name="tool_types" default="" doc="PSM1:LARGE_NEEDLE_DRIVER_400006 PSM2:... (dVRK tool definition names) into meta_data.json for process.py reproject; sim:=true sets SURGSYNC_SIM"/>
   <arg name="task" default=""/>
   <arg name="codec" default="" doc="mjpeg (fast, default) or ffv1 (lossless)"/>
   <arg name="sim" default="false" doc="true: also start the simulated dVRK, cameras and contact bridge"/>
@@ -62,6 +63,9 @@
     <param if="$(eval user_id != '')" name="user_id" type="str" value="$(arg user_id)"/>
     <param if="$(eval skill_level != '')" name="skill_level" type="str" value="$(arg skill_level)"/>
     <param if="$(eval case_type != '')" name="case_type" type="str" value="$(arg case_type)"/>
+    <!-- The simulator reports the jaw tip: its clips name the tool type the toolbox projects from. -->
+    <param if="$(arg sim)" name="tool_types" type="str" value="PSM1:SURGSYNC_SIM PSM2:SURGSYNC_SIM PSM3:SURGSYNC_SIM"/>
+    <param if="$(eval tool_types != '')" name="tool_types" type="str" value="$(arg tool_types)"/>
     <param if="$(eval task != '')" name="task" type="str" value="$(arg task)"/>
     <param if="$(eval codec != '')" name="codec" type="str" value="$(arg codec)"/>
   </node>

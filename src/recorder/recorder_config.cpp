@@ -69,12 +69,13 @@ std::string readTextParam(ParamReader& params, const std::string& name,
   return fallback;
 }
 
-// `tools` as a dict {PSM1: name} or a string "PSM1:name PSM2:name".
-std::map<std::string, std::string> readToolsParam(ParamReader& params, std::string* error) {
+// `tools` / `tool_types` as a dict {PSM1: name} or a string "PSM1:name PSM2:name".
+std::map<std::string, std::string> readToolsParam(ParamReader& params, const std::string& name,
+                                                  std::string* error) {
   std::map<std::string, std::string> tools;
-  params.noteDefault("tools", XmlRpc::XmlRpcValue(std::string()));  // no tools
+  params.noteDefault(name, XmlRpc::XmlRpcValue(std::string()));  // none
   XmlRpc::XmlRpcValue value;
-  if (!params.get("tools", &value)) return tools;
+  if (!params.get(name, &value)) return tools;
   if (value.getType() == XmlRpc::XmlRpcValue::TypeStruct) {
     for (auto it = value.begin(); it != value.end(); ++it) {
       if (it->second.getType() == XmlRpc::XmlRpcValue::TypeString) {
@@ -87,7 +88,7 @@ std::map<std::string, std::string> readToolsParam(ParamReader& params, std::stri
     for (const std::string& item : splitList(static_cast<std::string>(value))) {
       const auto colon = item.find(':');
       if (colon == std::string::npos) {
-        *error = "~tools entry '" + item + "' is not PSM:tool (e.g. PSM1:Large_Needle_Driver)";
+        *error = "~" + name + " entry '" + item + "' is not PSM:tool (e.g. PSM1:Large_Needle_Driver)";
         return tools;
       }
       tools[item.substr(0, colon)] = item.substr(colon + 1);
@@ -162,6 +163,9 @@ std::string validateRecorderConfig(const RecorderConfig& config) {
       return "~tools: '" + tool + "' for " + arm + " is not one of " + joined(kTools);
     }
   }
+  for (const auto& [arm, tool_type] : m.tool_types) {
+    if (!isPsm(arm)) return "~tool_types names '" + arm + "', which is not a PSM";
+  }
   std::error_code ec;
   if (!config.calibration_dir.empty()) {
     std::vector<std::string> needed = {"left.yaml"};
@@ -231,7 +235,8 @@ bool readRecorderConfig(ParamReader& nh, RecorderConfig* config, std::string* er
   nh.param("case_type", &c.meta.case_type);
   nh.param("task", &c.meta.task);
   std::string tools_error;
-  c.meta.tools = readToolsParam(nh, &tools_error);
+  c.meta.tools = readToolsParam(nh, "tools", &tools_error);
+  if (tools_error.empty()) c.meta.tool_types = readToolsParam(nh, "tool_types", &tools_error);
   if (!tools_error.empty()) {
     *error = tools_error;
     return false;

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "surgsync/recorder/meta_data.h"
 #include "surgsync/recorder/recorder_config.h"
 
 using namespace surgsync::recorder;
@@ -61,6 +62,20 @@ TEST(RecorderConfig, MetaDataVocabularyIsChecked) {
   config.meta.case_type = "Ex-vivo";
   config.meta.tools = {{"PSM1", "Large_Needle_Driver"}};
   EXPECT_EQ(validateRecorderConfig(config), "");
+}
+
+TEST(RecorderConfig, ToolTypesGoIntoMetaDataJson) {
+  RecorderConfig config = validConfig();
+  config.meta.tool_types = {{"ECM", "SURGSYNC_SIM"}};
+  EXPECT_NE(validateRecorderConfig(config).find("~tool_types names 'ECM'"), std::string::npos);
+  // free text (the toolbox checks the names): a dVRK tool definition name or the simulator's
+  config.meta.tool_types = {{"PSM1", "SURGSYNC_SIM"}, {"PSM3", "LARGE_NEEDLE_DRIVER_400006"}};
+  EXPECT_EQ(validateRecorderConfig(config), "");
+  const nlohmann::json meta = metaDataJson(config.meta, "test");
+  EXPECT_EQ(meta["tool_types"]["PSM1"], "SURGSYNC_SIM");
+  EXPECT_TRUE(meta["tool_types"]["PSM2"].is_null());  // not set: the toolbox falls back to its config
+  EXPECT_EQ(meta["tool_types"]["PSM3"], "LARGE_NEEDLE_DRIVER_400006");
+  EXPECT_TRUE(metaDataJson(MetaData{}, "test")["tool_types"]["PSM1"].is_null());
 }
 
 TEST(RecorderConfig, NegativeDurationIsRejected) {

@@ -108,6 +108,15 @@ class NodeletRecordTest(unittest.TestCase):
         self.assertGreater(self.online_report["packets_written"], 10)
         self.assertEqual(partial_files(self.clip), [])
 
+    def test_clips_name_their_tool_types(self):
+        # sim:=true: the simulator's tool type per PSM, for process.py reproject (docs/toolbox.md)
+        online = json.loads((self.clip / "meta_data.json").read_text())
+        self.assertEqual(online["tool_types"], {arm: "SURGSYNC_SIM" for arm in ("PSM1", "PSM2", "PSM3")})
+        # record_offline.launch ran without sim:=true (it joins the simulator's manager): none set,
+        # and detached_match carries the raw log's entries into the clip
+        matched = json.loads((self.matched_clip / "meta_data.json").read_text())
+        self.assertEqual(matched["tool_types"], {"PSM1": None, "PSM2": None})
+
     def test_raw_logger_wrote_every_published_frame(self):
         assert_frames_written_equal_published(self, self.raw, self.raw_report, self.cam_published,
                                               min_frames=int(RAW_DURATION_S * 30 * 0.5))

@@ -23,6 +23,9 @@ struct MetaData {
   std::string skill_level;                   // Expert | Intermediate | Novice | Others
   std::string case_type;                     // Clinical | Ex-vivo | ... | Others
   std::map<std::string, std::string> tools;  // PSM -> tool name
+  // PSM -> tool type (a dVRK tool definition name, SURGSYNC_SIM for the simulator): where the
+  // reported pose sits on the tool, for the toolbox's reproject stage; free text, not the vocabulary
+  std::map<std::string, std::string> tool_types;
   std::string task;
 };
 

@@ -2,6 +2,8 @@
 import csv
 import importlib.util
 import math
+import os
+import subprocess
 import sys
 
 import numpy as np
@@ -87,9 +89,14 @@ def test_data_root_concatenates_clips_and_works_like_a_map_style_dataset(tmp_pat
 
 
 def test_dataset_does_not_import_torch(tmp_path):
-    data = ClipDataset(factory.make_clip(tmp_path, frames=1))
-    data[0]
-    assert "torch" not in sys.modules
+    # In a fresh interpreter: other tests of this session import torch themselves.
+    clip = factory.make_clip(tmp_path, frames=1)
+    code = ("import sys; from surgsync.dataset import ClipDataset; "
+            f"ClipDataset({str(clip)!r})[0]; print('torch' in sys.modules)")
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(sys.path))
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False", out.stderr
+    data = ClipDataset(clip)
     if importlib.util.find_spec("torch") is None:
         with pytest.raises(ClipError, match="needs torch"):
             data.as_torch_dataset()

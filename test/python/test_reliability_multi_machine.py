@@ -11,6 +11,7 @@ the workspace is not built (unless SURGSYNC_NO_WORKSPACE is set).
 """
 import json
 import os
+import pathlib
 import shutil
 import signal
 import subprocess
@@ -18,6 +19,7 @@ import time
 
 import numpy as np
 import pytest
+import yaml
 
 from conftest import workspace_binary
 from surgsync.clip import RawClip, errors, validate_clip
@@ -25,7 +27,9 @@ from surgsync.clip import RawClip, errors, validate_clip
 MASTER_PORT = 12031
 RECORD_S = 10.0
 OUTAGE_AT_S, OUTAGE_S = 4.0, 2.0
-ARRIVAL_WAIT_MS = 500.0  # the online recorder's default (config/online_recorder.yaml)
+# The online recorder's default, read where it is set (a copy here went stale when it changed).
+ARRIVAL_WAIT_MS = float(yaml.safe_load(
+    (pathlib.Path(__file__).resolve().parents[2] / "config" / "online_recorder.yaml").read_text())["arrival_wait_ms"])
 TOLERANCE_MS = 10.0
 
 
@@ -159,7 +163,7 @@ def test_the_link_outage_is_a_counted_gap_and_recording_resumes(recording):
     down_ns, up_ns = recording["outage_ns"]
     # Kinematics from host A cannot arrive while B's link is down; TCP delivers them late once it is
     # up again, so a frame held for its samples (arrival_wait_ms past stamp + tolerance, default
-    # 500 ms) may still be matched, with its true samples, from the end of the outage. Earlier in the
+    # 900 ms) may still be matched, with its true samples, from the end of the outage. Earlier in the
     # outage no frame can be (a margin for the link's own switching time); frames on both sides of it.
     held_ns = int((ARRIVAL_WAIT_MS + TOLERANCE_MS) * 1e6)
     inside = (left_ns > down_ns + 300_000_000) & (left_ns < up_ns - held_ns - 300_000_000)

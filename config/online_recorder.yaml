@@ -18,5 +18,5 @@ dataset: online           # clips go to <data_root>/<dataset>/<n>/; must start w
 write: true               # false: match and publish on ~synced only (live use, e.g. inference): no clip is written
 publish_synced: true      # publish every admitted packet live on ~synced (surgsync/SyncedFrame; converted only while somebody subscribes)
 synced_queue_size: 4      # packets waiting for the ~synced publisher; full: the oldest is dropped (counted), matching and writing never wait
-realtime_priority: 10     # SCHED_FIFO priority of the matching and ~synced threads (a few % of a core) where the system grants it (RLIMIT_RTPRIO / CAP_SYS_NICE); else normal, with a warning; 0: normal
+realtime_priority: 0      # SCHED_FIFO priority (1-99) of the matching and ~synced threads where the system grants it (RLIMIT_RTPRIO / CAP_SYS_NICE), else normal with a warning; 0 (default): normal scheduling. Shortens the handoff/publish tails but costs the writers ~17 % on 2 cores (docs/online_recording.md#thread-priorities)
 status_period_s: 1.0      # s between live status lines (0: none); was status_period (still read, with a warning)

@@ -83,7 +83,8 @@ class Recording:
         recorder = subprocess.Popen(
             [executable("online_recorder"), "__name:=online_recorder", f"_data_root:={cls.root}",
              "_side_camera:=true", f"_duration:={RECORD_S}", "_publish_synced:=true", "_writer_threads:=2",
-             "_arrival_wait_ms:=1500", "_buffer_span:=3.0"], stdout=log, stderr=subprocess.STDOUT)
+             "_arrival_wait_ms:=1500", "_buffer_span:=3.0", "_realtime_priority:=10"], stdout=log,
+            stderr=subprocess.STDOUT)
         cls.rc = recorder.wait(timeout=RECORD_S + 60)
         slow.terminate()
         slow.wait(timeout=10)
@@ -135,7 +136,7 @@ class SyncedPublishChecks(unittest.TestCase):
             self.assertGreaterEqual(synced[part]["median_ms"], 0.0, part)
 
     def test_publisher_thread_got_the_realtime_priority_where_permitted(self):
-        # realtime_priority 10 (the default): root always may; other users only with RLIMIT_RTPRIO.
+        # realtime_priority 10 (set above; the default is 0): root always may; others only with RLIMIT_RTPRIO.
         granted = os.geteuid() == 0 or resource.getrlimit(resource.RLIMIT_RTPRIO)[0] >= 10
         self.assertEqual(self.r.report["synced"]["realtime_priority"], 10 if granted else 0)
 

@@ -31,7 +31,7 @@ struct OnlineRecorderConfig {
   bool write = true;                   // false: match and publish on ~synced only, no clip
   bool publish_synced = true;          // publish every admitted packet on ~synced (SyncedFrame)
   int synced_queue_size = 4;           // packets waiting for the ~synced publisher thread
-  int realtime_priority = 10;          // SCHED_FIFO priority of the matching and ~synced threads (0: normal)
+  int realtime_priority = 0;           // SCHED_FIFO priority of the matching and ~synced threads (0: normal)
   double status_period_s = 1.0;        // live status line on the console (0: none)
 };
 

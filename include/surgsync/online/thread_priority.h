@@ -2,11 +2,11 @@
 //
 // On two saturated cores the live packets' tail latency is scheduling delay: the matching and
 // ~synced threads wait behind PNG writers and 24,000 kinematic callbacks a second. The two
-// latency-critical threads therefore ask for a real-time priority (SCHED_FIFO): together they
-// use a few percent of a core (one decision and one publication per packet), so they cannot
-// starve the rest. Unprivileged users get it only where the system grants it (RLIMIT_RTPRIO,
-// e.g. /etc/security/limits.d, or CAP_SYS_NICE); elsewhere they stay at normal priority. The
-// writers, the bulk of the CPU, go below normal priority instead (nice), which needs no right.
+// latency-critical threads may ask for a real-time priority (SCHED_FIFO, ~realtime_priority; off by
+// default: on two cores each wake-up preempts a writer, which cost ~17 % of the written rate).
+// Unprivileged users get it only where the system grants it (RLIMIT_RTPRIO, e.g.
+// /etc/security/limits.d, or CAP_SYS_NICE). The writers, the bulk of the CPU, go below normal
+// priority (nice), which needs no right.
 #pragma once
 
 #include <string>

@@ -35,10 +35,10 @@ newest() { ls -1d "$1"/*/ 2>/dev/null | sed 's:/$::' | sort -t/ -k"$(($(tr -dc /
 record() {
   local launch_file="$1" name="$2" title="$3" log="${ROS_LOG_DIR}/demo_$2.log" port
   shift 3
-  echo "== ${title}: roslaunch surgsync ${launch_file} sim:=true side_camera:=true duration:=${record_s} $*"
+  echo "== ${title}: roslaunch surgsync ${launch_file} sim:=true side_camera:=true duration_s:=${record_s} $*"
   port="$(free_port)"
   ROS_MASTER_URI="http://127.0.0.1:${port}" roslaunch -p "${port}" surgsync "${launch_file}" sim:=true \
-    side_camera:=true duration:="${record_s}" data_root:="${demo_root}" sim_config:="${sim_config}" "$@" \
+    side_camera:=true duration_s:="${record_s}" data_root:="${demo_root}" sim_config:="${sim_config}" "$@" \
     >"${log}" 2>&1 || { tail -30 "${log}"; echo "demo: the ${name} recording failed (log: ${log})"; exit 1; }
 }
 

@@ -68,8 +68,24 @@ class ArmBlock(enum.Enum):
     JAW = "jaw"
 
 
+class _PerArmTopic:
+    """Names of a topic that every arm publishes under /<ARM>/<suffix> (needs ``suffix``)."""
+
+    suffix: str
+
+    def stream_id(self, arm: str) -> str:
+        return f"{arm}/{self.suffix}"
+
+    def topic(self, arm: str) -> str:
+        return f"/{arm}/{self.suffix}"
+
+    def raw_log_file(self, arm: str) -> str:
+        """The raw logger's file of this topic: kin/<ARM>_<suffix with / as _>.bin."""
+        return f"kin/{_flat(self.stream_id(arm))}.bin"
+
+
 @dataclasses.dataclass(frozen=True)
-class KinematicTopic:
+class KinematicTopic(_PerArmTopic):
     """One per-arm dVRK topic the recorders log, and where it goes in a raw clip."""
 
     name: str              # clip key (manifest clip_topic): "local_measured_cp"
@@ -82,16 +98,6 @@ class KinematicTopic:
 
     def applies_to(self, arm: str) -> bool:
         return not self.psm_only or is_psm(arm)
-
-    def stream_id(self, arm: str) -> str:
-        return f"{arm}/{self.suffix}"
-
-    def topic(self, arm: str) -> str:
-        return f"/{arm}/{self.suffix}"
-
-    def raw_log_file(self, arm: str) -> str:
-        """The raw logger's file of this topic: kin/<ARM>_<suffix with / as _>.bin."""
-        return f"kin/{_flat(self.stream_id(arm))}.bin"
 
     def clip_folder(self, arm: str) -> str:
         return f"kinematic/{arm}"
@@ -137,22 +143,13 @@ def topics_of(arm: str) -> List[KinematicTopic]:
 
 
 @dataclasses.dataclass(frozen=True)
-class ContactTopic:
+class ContactTopic(_PerArmTopic):
     """A PSM's contact sensor: /<PSM>/contact, optional; labels annotation/contact_detection/<i>.json."""
 
     name: str = "contact"
     suffix: str = "contact"
     kind: MessageKind = MessageKind.CONTACT
     clip_folder: str = "annotation/contact_detection"
-
-    def stream_id(self, arm: str) -> str:
-        return f"{arm}/{self.suffix}"
-
-    def topic(self, arm: str) -> str:
-        return f"/{arm}/{self.suffix}"
-
-    def raw_log_file(self, arm: str) -> str:
-        return f"kin/{_flat(self.stream_id(arm))}.bin"
 
 
 CONTACT_TOPIC = ContactTopic()
